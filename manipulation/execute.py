@@ -156,6 +156,84 @@ def run_trial(
     parameters); ``X_WO_est`` replaces the perceived food pose (to study perception
     errors). Both default to what the seed gives.
     """
+    return _run(
+        scene,
+        food,
+        action,
+        seed,
+        config,
+        primitive_file,
+        noise,
+        meshcat,
+        log,
+        food_instance,
+        X_WO_est,
+        camera=None,
+    )[0]
+
+
+@dataclass
+class ObservedTrial:
+    """A trial's record and its pre-acquisition observation (wrist RGB-D at the
+    observation pose, before any contact): rgb H x W x 3 uint8, depth H x W float32 m."""
+
+    record: TrialRecord
+    rgb: np.ndarray
+    depth: np.ndarray
+
+
+def run_observed_trial(scene: str, food: str, action: str, seed: int, camera=None) -> ObservedTrial:
+    """``run_trial`` that also renders the observation the dataset stores.
+
+    The observation pose is the pre-grasp pose above the food (fork down, tip
+    ``kinematics.PREGRASP_HEIGHT_M`` above the food's top): one view per food piece, the
+    same whichever action follows, as SPANet's overhead crop. The camera is rendered
+    before the trial starts, so it cannot change the outcome: the record equals
+    ``run_trial``'s for the same arguments.
+    """
+    from manipulation.station import CameraConfig
+
+    record, observation = _run(
+        scene,
+        food,
+        action,
+        seed,
+        ExecutionConfig(),
+        None,
+        None,
+        None,
+        None,
+        None,
+        None,
+        camera=camera or CameraConfig(),
+    )
+    return ObservedTrial(record, *observation)
+
+
+def _observe(station) -> tuple[np.ndarray, np.ndarray]:
+    from manipulation.camera import render_rgbd
+    from manipulation.kinematics import pregrasp_positions
+
+    context = station.create_context()
+    pc = station.plant.GetMyContextFromRoot(context)
+    station.plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
+    return render_rgbd(station, context)
+
+
+def _run(
+    scene,
+    food,
+    action,
+    seed,
+    config,
+    primitive_file,
+    noise,
+    meshcat,
+    log,
+    food_instance,
+    X_WO_est,
+    camera,
+):
     from manipulation.foods import get_food, sample_food
     from manipulation.planning import plan_or_failure
     from manipulation.primitives import PerceptionNoise, estimate_food_pose, get_primitive
@@ -163,14 +241,16 @@ def run_trial(
     from manipulation.seeding import stream
     from manipulation.station import StationOptions, build_station
 
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError("seed", seed, "a non-negative integer")
+    seed = int(seed)
     primitive = get_primitive(action, primitive_file)  # validates the name before any work
     t_start = time.perf_counter()
     spec = load_scene(scene)
     piece = food_instance or sample_food(get_food(food), stream(seed, "food_params"))
     X_PO = sample_food_pose(spec, piece, stream(seed, "food_pose"))
-    station = build_station(spec, piece, X_PO, StationOptions(camera=None), meshcat=meshcat)
+    station = build_station(spec, piece, X_PO, StationOptions(camera=camera), meshcat=meshcat)
+    observation = _observe(station) if camera is not None else None
     t_built = time.perf_counter()
     if X_WO_est is None:
         noise = PerceptionNoise() if noise is None else noise
@@ -195,7 +275,7 @@ def run_trial(
         simulate_plan(station, plan, config, record, log)
     record.wall_sim_s = time.perf_counter() - t_planned
     record.wall_time_s = time.perf_counter() - t_start
-    return record
+    return record, observation
 
 
 def simulate_plan(

@@ -1,0 +1,144 @@
+"""Make (or resume) a dataset: run the grid's missing trials in parallel, store each as it
+finishes, consolidate at the end.
+
+Backends: a local process pool (default; every core, workers kept warm: each imports
+Drake once and runs trial after trial) or Ray tasks on an existing cluster (``ray_address``;
+a task whose worker dies is retried). Both run the same function on the same seeds, so
+they give the same dataset.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+from manipulation.dataset.grid import DatasetGrid, TrialKey
+from manipulation.dataset.store import (
+    code_version,
+    consolidate,
+    done_trial_ids,
+    write_part,
+)
+from manipulation.errors import BitesimError
+
+RAY_MAX_RETRIES = 3
+
+
+@dataclass(frozen=True)
+class GenerationResult:
+    """What a run did: trials run now, trials found already done, wall time, table path."""
+
+    ran: int
+    already_done: int
+    wall_time_s: float
+    trials_path: object
+
+
+def run_key(key: TrialKey) -> tuple[TrialKey, dict, object, object]:
+    """Worker body: one observed trial, as plain data (picklable)."""
+    from manipulation.execute import run_observed_trial
+
+    out = run_observed_trial(key.scene, key.food, key.action, key.seed)
+    return key, out.record.as_dict(), out.rgb, out.depth
+
+
+def _init_worker() -> None:
+    os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
+    import pydrake.all  # noqa: F401  (once per worker)
+
+
+def _pool_results(keys: list[TrialKey], workers: int):
+    if workers == 1:
+        _init_worker()
+        yield from map(run_key, keys)
+        return
+    context = mp.get_context("forkserver" if sys.platform != "win32" else "spawn")
+    with context.Pool(workers, initializer=_init_worker) as pool:
+        yield from pool.imap_unordered(run_key, keys, chunksize=1)
+
+
+def _ray_results(keys: list[TrialKey], address: str):
+    try:
+        import ray
+    except ImportError as err:
+        raise BitesimError("--ray needs the ray package: pip install -e '.[ray]'") from err
+    try:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError) as err:
+        raise BitesimError(f"--ray {address}: cannot connect to a Ray cluster ({err})") from err
+
+    @ray.remote(max_retries=RAY_MAX_RETRIES, retry_exceptions=False, num_cpus=1)
+    def ray_run_key(key):
+        _init_worker()
+        return run_key(key)
+
+    try:
+        pending = [ray_run_key.remote(k) for k in keys]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            for ref in ready:
+                yield ray.get(ref)
+    finally:
+        for ref in locals().get("pending", []):
+            ray.cancel(ref, force=True)
+
+
+def generate_dataset(
+    root,
+    grid: DatasetGrid | None = None,
+    workers: int | None = None,
+    ray_address: str | None = None,
+    progress: bool = True,
+) -> GenerationResult:
+    """Run every trial of ``grid`` (default: the full grid) not yet under ``root``; consolidate.
+
+    Safe to interrupt at any point: finished trials are on disk; rerunning continues.
+    """
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from manipulation.foods import catalogue_hash
+
+    grid = DatasetGrid() if grid is None else grid
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    done = done_trial_ids(root)
+    keys = [k for k in grid.keys() if k.trial_id not in done]
+    already = grid.size - len(keys)
+    manifest = {
+        "code_version": code_version(),
+        "catalogue_sha256": catalogue_hash(),
+        "master_seed": grid.master_seed,
+        "grid": grid.as_record(),
+        "observation": "wrist RGB-D at the pre-grasp pose, before contact (docs/dataset.md)",
+    }
+    if keys:
+        workers = max(1, min(workers or os.cpu_count() or 1, len(keys)))
+        bar = tqdm(
+            total=len(keys),
+            desc=f"dataset ({'ray' if ray_address else f'{workers} workers'})",
+            unit="trial",
+            disable=not progress,
+            file=sys.stderr,
+            dynamic_ncols=True,
+        )
+        if already:
+            bar.write(f"resuming: {already} of {grid.size} trials already stored in {root}")
+        successes = 0
+        results = _ray_results(keys, ray_address) if ray_address else _pool_results(keys, workers)
+        try:
+            for n, (key, record, rgb, depth) in enumerate(results, start=1):
+                record["trial"] = key.k
+                write_part(root, key.trial_id, record, rgb, depth)
+                successes += bool(record["success"])
+                bar.update(1)
+                bar.set_postfix(success=f"{successes / n:.0%}")
+        finally:
+            bar.close()
+    trials_path = consolidate(root, manifest)
+    return GenerationResult(len(keys), already, time.perf_counter() - t0, trials_path)
