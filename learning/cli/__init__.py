@@ -21,6 +21,8 @@ SUBCOMMANDS = [
     "smoke",
     "trial",
     "sweep",
+    "dataset",
+    "report",
     "experiment",
     "plan",
 ]

@@ -86,6 +86,27 @@ def _ray_results(keys: list[TrialKey], address: str):
             ray.cancel(ref, force=True)
 
 
+RUN_FILE = "run.json"
+
+
+def _check_compatible(root, master_seed: int, catalogue_sha256: str) -> None:
+    """Refuse to add trials to a directory made with another master seed or catalogue."""
+    import json
+
+    path = root / RUN_FILE
+    this = {"master_seed": master_seed, "catalogue_sha256": catalogue_sha256}
+    if not path.is_file():
+        path.write_text(json.dumps(this, indent=2) + "\n")
+        return
+    before = json.loads(path.read_text())
+    for key, value in this.items():
+        if before.get(key) != value:
+            raise BitesimError(
+                f"{root} holds trials made with {key} = {before.get(key)}, this run has "
+                f"{value}; use another --out directory (or the same {key})"
+            )
+
+
 def generate_dataset(
     root,
     grid: DatasetGrid | None = None,
@@ -107,6 +128,7 @@ def generate_dataset(
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    _check_compatible(root, grid.master_seed, catalogue_hash())
     done = done_trial_ids(root)
     keys = [k for k in grid.keys() if k.trial_id not in done]
     already = grid.size - len(keys)

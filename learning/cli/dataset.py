@@ -1,0 +1,66 @@
+"""``bitesim dataset``: generate (or resume) the labelled trial dataset."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "dataset",
+        help="generate the labelled dataset (trials + observations), resumable, in parallel",
+        description="Run the grid foods x scenes x actions x trials (default: the original "
+        "dataset's 16 x 3 x 6 x 10) and store each trial's record and pre-acquisition RGB-D "
+        "observation as it finishes (docs/dataset.md). Interrupt at any time; rerunning the "
+        "same command continues where it stopped.",
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="dataset directory")
+    p.add_argument("--foods", nargs="+", default=None, help="foods (default: all 16)")
+    p.add_argument("--scenes", nargs="+", default=None, help="scenes (default: all 3)")
+    p.add_argument("--actions", nargs="+", default=None, help="actions (default: all 6)")
+    p.add_argument(
+        "--trials", type=int, default=10, help="trials per food, scene and action (default 10)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument(
+        "--ray",
+        default=None,
+        metavar="ADDRESS",
+        help="run as Ray tasks on an existing cluster (`auto`: the one this machine is in)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from manipulation.dataset.generate import generate_dataset
+    from manipulation.dataset.grid import DatasetGrid
+    from manipulation.errors import ConfigError
+
+    kwargs = {
+        name: tuple(value)
+        for name, value in (
+            ("foods", args.foods),
+            ("scenes", args.scenes),
+            ("actions", args.actions),
+        )
+        if value is not None
+    }
+    grid = DatasetGrid(**kwargs, trials=args.trials, master_seed=args.seed)
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", args.workers, "a positive integer")
+    if args.ray is not None and args.workers is not None:
+        raise ConfigError("--workers", args.workers, "not given with --ray (Ray schedules)")
+    result = generate_dataset(args.out, grid, args.workers, args.ray, progress=not args.quiet)
+    from manipulation.dataset.store import load_dataset
+
+    data = load_dataset(args.out)
+    table = data.trials
+    print(
+        f"{args.out}: {len(table)} trials ({int(table['success'].sum())} successes); "
+        f"ran {result.ran} now, {result.already_done} were already stored; "
+        f"{result.wall_time_s:.1f} s"
+    )
+    print(f"  table: {result.trials_path}\n  manifest: {data.root / 'manifest.json'}")
+    return 0

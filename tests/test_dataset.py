@@ -1,0 +1,202 @@
+"""Dataset generation: seeds, atomic storage, kill-and-resume, pool vs Ray, CLI errors."""
+
+import json
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from learning.cli import main
+from manipulation.dataset import DatasetGrid, load_dataset, trial_seed
+from manipulation.dataset.store import (
+    PARTS_DIR,
+    WALL_CLOCK_COLUMNS,
+    consolidate,
+    decode_depth,
+    encode_depth,
+    strip_wall_clock,
+    write_part,
+)
+from manipulation.errors import ConfigError
+
+# Two foods (one firm, one soft), one scene, two pitches, two trials: 8 trials.
+SMALL = ["--foods", "apple", "banana", "--scenes", "isolated", "--actions", "VS-0", "TA-0"]
+SMALL += ["--trials", "2", "--seed", "5", "--quiet"]
+
+
+def _cli(out, *extra, env=None, **popen):
+    cmd = [sys.executable, "-m", "learning.cli", "dataset", "--out", str(out), *SMALL, *extra]
+    return subprocess.Popen(cmd, env={**os.environ, **(env or {})}, **popen)
+
+
+def _labels(root):
+    """Table without wall-clock columns (and plan timings), and the observations."""
+    data = load_dataset(root)
+    table = data.trials.drop(columns=list(WALL_CLOCK_COLUMNS))
+    plans = [json.dumps(strip_wall_clock({"plan": json.loads(p)})["plan"]) for p in table.plan]
+    table = table.assign(plan=plans)
+    return table, data.observations()
+
+
+def _assert_same_dataset(a, b):
+    (ta, (rgb_a, d_a)), (tb, (rgb_b, d_b)) = _labels(a), _labels(b)
+    assert list(ta.trial_id) == list(tb.trial_id)
+    assert ta.equals(tb)
+    assert np.array_equal(rgb_a, rgb_b)
+    assert np.array_equal(d_a, d_b, equal_nan=True)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ds") / "uninterrupted"
+    assert _cli(out, "--workers", "2").wait(timeout=600) == 0
+    return out
+
+
+def test_trial_seed_depends_only_on_the_cell():
+    full = {k.trial_id: k.seed for k in DatasetGrid(trials=2).keys()}
+    narrow = DatasetGrid(foods=("kiwi",), scenes=("wall",), actions=("TA-90",), trials=2)
+    assert all(full[k.trial_id] == k.seed for k in narrow.keys())
+    assert len(set(full.values())) == len(full) == 16 * 3 * 6 * 2
+    assert trial_seed(0, "wall", "kiwi", "TA-90", 0) != trial_seed(1, "wall", "kiwi", "TA-90", 0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"foods": ("pizza",)}, "food"),
+        ({"scenes": ("kitchen",)}, "scene"),
+        ({"actions": ("VS-45",)}, "action"),
+        ({"trials": 0}, "--trials"),
+        ({"master_seed": -1}, "--seed"),
+        ({"foods": ("apple", "apple")}, "--foods"),
+    ],
+)
+def test_grid_rejects_bad_input_naming_what_is_valid(kwargs, field):
+    with pytest.raises(ConfigError) as err:
+        DatasetGrid(**kwargs)
+    assert err.value.field == field
+
+
+def test_depth_encoding_round_trip():
+    depth = np.array([[0.25, np.inf], [np.nan, 0.123456]], dtype=np.float32)
+    back = decode_depth(encode_depth(depth))
+    assert np.isnan(back[0, 1]) and np.isnan(back[1, 0])
+    assert np.allclose(back[[0, 1], [0, 1]], [0.25, 0.123456], atol=5e-5)
+
+
+def test_parts_are_atomic_and_consolidation_is_idempotent(tmp_path):
+    rgb = np.zeros((4, 4, 3), np.uint8)
+    depth = np.full((4, 4), 0.3, np.float32)
+    for k in range(3):
+        record = {
+            "scene": "isolated",
+            "food": "apple",
+            "action": "VS-0",
+            "seed": k,
+            "trial": k,
+            "success": bool(k % 2),
+            "reason": "success" if k % 2 else "missed",
+            "food_params": {},
+            "plan": {},
+            "events": [],
+            "t_puncture_s": None,
+            "t_release_s": None,
+        }
+        write_part(tmp_path, f"isolated/apple/VS-0/{k}", record, rgb + k, depth)
+    assert not list((tmp_path / PARTS_DIR).glob(".tmp-*"))
+    consolidate(tmp_path, {"master_seed": 0})
+    assert not list((tmp_path / PARTS_DIR).glob("*.npz"))
+    first = (tmp_path / "trials.parquet").read_bytes()
+    consolidate(tmp_path, {"master_seed": 0})  # nothing new: the same table
+    assert (tmp_path / "trials.parquet").read_bytes() == first
+    data = load_dataset(tmp_path)
+    assert list(data.trials.trial) == [0, 1, 2]
+    rgb_all, _ = data.observations([2, 0])
+    assert rgb_all[0].max() == 2 and rgb_all[1].max() == 0
+
+
+def test_killed_run_resumes_to_the_uninterrupted_dataset(uninterrupted, tmp_path):
+    out = tmp_path / "killed"
+    proc = _cli(out, "--workers", "2", start_new_session=True)
+    deadline = time.monotonic() + 300
+    while len(list((out / PARTS_DIR).glob("[0-9a-f]*.npz"))) < 3:
+        assert proc.poll() is None, "the run finished before it could be killed"
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the CLI and its workers, mid-trial
+    proc.wait()
+    stored = len(list((out / PARTS_DIR).glob("[0-9a-f]*.npz")))
+    assert 3 <= stored < 8 and not (out / "trials.parquet").exists()
+    with pytest.raises(Exception, match="rerun"):
+        load_dataset(out)
+    assert _cli(out, "--workers", "2", stdout=subprocess.PIPE, text=True).wait(timeout=600) == 0
+    _assert_same_dataset(uninterrupted, out)
+    # Running the finished job again runs nothing and changes nothing.
+    before = (out / "trials.parquet").read_bytes()
+    rerun = _cli(out, stdout=subprocess.PIPE, text=True)
+    assert (
+        rerun.wait(timeout=120) == 0 and "ran 0 now, 8 were already stored" in rerun.stdout.read()
+    )
+    assert (out / "trials.parquet").read_bytes() == before
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def local_ray_cluster(tmp_path):
+    ray_cli = shutil.which("ray", path=os.path.dirname(sys.executable))
+    if ray_cli is None:
+        pytest.skip("ray is not installed (pip install -e '.[ray]')")
+    port = _free_port()
+    # Ray >= 2.61 authenticates every cluster with a token: a private one for this test.
+    env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+    start = [
+        ray_cli,
+        "start",
+        "--head",
+        "--num-cpus=2",
+        f"--port={port}",
+        "--include-dashboard=false",
+        "--disable-usage-stats",
+    ]
+    subprocess.run(start, env=env, check=True, capture_output=True, timeout=120)
+    try:
+        yield f"127.0.0.1:{port}", env
+    finally:
+        subprocess.run([ray_cli, "stop", "--force"], env=env, capture_output=True, timeout=120)
+
+
+def test_ray_backend_gives_the_same_dataset(uninterrupted, local_ray_cluster, tmp_path):
+    address, env = local_ray_cluster
+    out = tmp_path / "ray"
+    proc = _cli(
+        out, "--ray", address, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    stdout, stderr = proc.communicate(timeout=600)
+    assert proc.returncode == 0, stderr[-2000:]
+    _assert_same_dataset(uninterrupted, out)
+
+
+def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
+    assert main(["dataset", "--out", str(tmp_path), "--foods", "pizza"]) == 2
+    err = capsys.readouterr().err
+    assert "pizza" in err and "apple" in err and "Traceback" not in err
+
+
+def test_refuses_to_mix_master_seeds(uninterrupted, tmp_path, capsys):
+    out = tmp_path / "mixed"
+    shutil.copytree(uninterrupted, out)
+    assert main(["dataset", "--out", str(out), *SMALL[:-3], "--seed", "6", "--quiet"]) == 2
+    assert "master_seed = 5" in capsys.readouterr().err
