@@ -1,0 +1,199 @@
+"""``bitesim report`` and learning.report on small hand-made datasets (no simulation)."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from learning import bandit_data, report
+from learning.calibration import POOLED, load_reference
+from learning.cli import main
+from manipulation.dataset.store import SCHEMA_VERSION, load_dataset
+from manipulation.primitives import ACTIONS
+
+SCENES = ("isolated", "wall", "lettuce")
+FAIL_REASONS = ("missed", "slipped_off", "pushed_away")
+
+
+def _rows(food, scene, action, k, n):
+    return [
+        {
+            "trial_id": f"{scene}/{food}/{action}/{i}",
+            "food": food,
+            "scene": scene,
+            "action": action,
+            "trial": i,
+            "seed": i,
+            "success": i < k,
+            "reason": "success" if i < k else FAIL_REASONS[i % len(FAIL_REASONS)],
+            "action_index": ACTIONS.index(action),
+        }
+        for i in range(n)
+    ]
+
+
+def robot_like_trials() -> pd.DataFrame:
+    """Trials reproducing the real robot's per-scene counts, roll 90 of the roll-0-only
+    foods always failing, and kiwi (not a calibration food) best with TV-0."""
+    rows = []
+    ref = load_reference()
+    for r in ref[ref["scene"] != POOLED].itertuples():
+        rows += _rows(r.food, r.scene, r.action, round(r.rate * r.trials), int(r.trials))
+    for food in ("banana", "lettuce", "spinach"):
+        for scene in SCENES:
+            for action in ("VS-90", "TV-90", "TA-90"):
+                rows += _rows(food, scene, action, 0, 4)
+    for scene in SCENES:
+        for action in ACTIONS:
+            rows += _rows("kiwi", scene, action, 4 if action == "TV-0" else 1, 5)
+    return pd.DataFrame(rows)
+
+
+def write_dataset(root, trials: pd.DataFrame):
+    """A dataset directory as `bitesim dataset` leaves it (table + manifest; no images)."""
+    root.mkdir(parents=True, exist_ok=True)
+    trials.to_parquet(root / "trials.parquet", index=False)
+    manifest = {
+        "schema_version": SCHEMA_VERSION,
+        "master_seed": 7,
+        "code_version": "test",
+        "n_trials": len(trials),
+        "n_success": int(trials["success"].sum()),
+    }
+    (root / "manifest.json").write_text(json.dumps(manifest))
+    return root
+
+
+@pytest.fixture(scope="module")
+def robot_like(tmp_path_factory):
+    return write_dataset(tmp_path_factory.mktemp("ds") / "robot_like", robot_like_trials())
+
+
+# --------------------------------------------------------------------- intervals
+def test_wilson_interval_contains_the_rate_and_shrinks_with_n():
+    for rate in (0.0, 0.1, 0.5, 0.9, 1.0):
+        widths = []
+        for n in (1, 5, 10, 30, 100, 1000):
+            k = round(rate * n)
+            lo, hi = report.wilson_interval(k, n)
+            assert 0 <= lo <= k / n <= hi <= 1
+            widths.append(hi - lo)
+        assert all(a > b for a, b in zip(widths, widths[1:], strict=False))
+    # Known values (Wilson 1927 score interval, z = 1.96).
+    lo, hi = report.wilson_interval(5, 10)
+    assert (lo, hi) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    lo, hi = report.wilson_interval(0, 10)
+    assert (lo, hi) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    lo, hi = report.wilson_interval(np.array([3, 0]), np.array([3, 0]))
+    assert lo[0] == pytest.approx(0.4385, abs=1e-4) and hi[0] == 1.0
+    assert np.isnan(lo[1]) and np.isnan(hi[1])
+
+
+# --------------------------------------------------------------------- tables
+def test_success_table_counts_pooled_rows_and_intervals():
+    trials = pd.DataFrame(
+        _rows("apple", "isolated", "VS-0", 3, 4)
+        + _rows("apple", "wall", "VS-0", 1, 6)
+        + _rows("apple", "wall", "TA-90", 0, 2)
+    )
+    table = report.success_table(trials).set_index(["food", "scene", "action"])
+    assert table.loc[("apple", "isolated", "VS-0"), "rate"] == 0.75
+    pooled = table.loc[("apple", POOLED, "VS-0")]
+    assert (pooled["trials"], pooled["successes"], pooled["rate"]) == (10, 4, 0.4)
+    assert pooled["ci_low"] < 0.4 < pooled["ci_high"]
+    assert ("apple", "isolated", "TA-90") not in table.index  # no trials: no row
+    assert (
+        list(table.index.get_level_values("scene")) == ["isolated", "wall", "wall"] + [POOLED] * 2
+    )
+
+
+def test_failure_table_counts_reasons_per_food_and_action():
+    trials = pd.DataFrame(
+        _rows("apple", "isolated", "VS-0", 1, 7) + _rows("apple", "wall", "VS-0", 0, 2)
+    )
+    fails = report.failure_table(trials).set_index(["food", "action"]).loc[("apple", "VS-0")]
+    assert (fails["trials"], fails["failures"]) == (9, 8)
+    # i = 1..6 at isolated and 0..1 at wall cycle through missed/slipped_off/pushed_away.
+    assert (fails["missed"], fails["slipped_off"], fails["pushed_away"]) == (3, 3, 2)
+    assert fails["tore_off"] == 0
+
+
+def test_best_actions_and_split_agree_with_bandit_data(robot_like):
+    data = load_dataset(robot_like)
+    rep = report.build_report(data)
+    bd = bandit_data.from_trials(data.trials, np.zeros((len(data.trials), 1)))
+    best = rep.best.set_index("food")
+    expected = {bd.food_names[f]: ACTIONS[a] for f, a in enumerate(bd.best_actions())}
+    assert best["best_action"].to_dict() == expected
+    dp, dv = bd.split()
+    assert rep.split.pretrain == tuple(bd.food_names[f] for f in dp)
+    assert rep.split.validation == tuple(bd.food_names[f] for f in dv)
+    assert rep.split.pretrain == ("banana", "grape", "kiwi", "spinach")
+    assert rep.split.error is None
+
+
+def test_calibration_of_a_robot_like_dataset_passes(robot_like):
+    rep = report.build_report(load_dataset(robot_like))
+    cal = rep.calibration
+    assert cal.n_agree == 10 and cal.passed
+    assert cal.pooled.spearman > 0.99 and cal.pooled.mae < 0.002
+    assert cal.per_scene.spearman > 0.99 and cal.per_scene.n_missing == 0
+    assert set(cal.pitch_foods["TV"]) == {"grape", "kiwi", "spinach"}
+
+
+def test_split_unavailable_on_a_partial_grid_is_reported_not_raised(tmp_path):
+    root = write_dataset(tmp_path / "partial", pd.DataFrame(_rows("carrot", "wall", "VS-0", 1, 2)))
+    rep = report.build_report(load_dataset(root))
+    assert rep.split.error and "no trials of action" in rep.split.error
+    assert "no D_p/D_v split" in report.summary_text(rep)
+
+
+# --------------------------------------------------------------------- CLI
+def test_cli_report_writes_files_json_and_prints_the_comparison(robot_like, tmp_path, capsys):
+    out, js = tmp_path / "out", tmp_path / "j" / "pooled.json"
+    assert main(["report", "--dataset", str(robot_like), "--out", str(out), "--json", str(js)]) == 0
+    text = capsys.readouterr().out
+    assert "pooled success rate per food x action" in text
+    assert "D_p (best pitch TA or TV, pretraining): banana, grape, kiwi, spinach" in text
+    assert "[PASS] pooled Spearman >= 0.7" in text
+    assert "[PASS] best pitch agrees for >= 8 of 10 calibration foods: 10" in text
+    assert "[PASS] VS, TV, TA each the best pitch of >= 1 food" in text
+    assert str(js) in text
+    pooled = json.loads(js.read_text())
+    assert set(pooled) == {*load_reference()["food"], "kiwi"}
+    assert list(pooled["kiwi"]) == list(ACTIONS)
+    assert pooled["apple"]["VS-90"] == 1.0 and pooled["kiwi"]["TV-0"] == 0.8
+    assert pooled["strawberry"]["VS-0"] == pytest.approx(30 / 35)
+    assert all(isinstance(v, float) for rates in pooled.values() for v in rates.values())
+    for name in ("success_rates.csv", "failures.csv", "best_actions.csv", "report.md"):
+        assert (out / name).stat().st_size > 0
+    for name in ("success_heatmap.png", "calibration_heatmap.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = pd.read_csv(out / "success_rates.csv")
+    assert {"food", "scene", "action", "trials", "successes", "rate", "ci_low", "ci_high"} <= set(
+        table.columns
+    )
+    assert "## Failure reasons" in (out / "report.md").read_text()
+
+
+def test_cli_missing_dataset_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    assert main(["report", "--dataset", str(tmp_path / "nope"), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bitesim report: error: --dataset") and "no such directory" in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+    (tmp_path / "empty").mkdir()
+    assert main(["report", "--dataset", str(tmp_path / "empty"), "--out", str(tmp_path)]) == 2
+    assert "not a dataset" in capsys.readouterr().err
+
+    monkeypatch.setattr(report, "SHIPPED_DATASET", tmp_path / "data" / "dataset")
+    assert main(["report", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "no shipped dataset" in err and "bitesim dataset --out data/dataset" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_shipped_dataset_is_resolved_from_the_repository_not_the_cwd():
+    assert report.SHIPPED_DATASET.is_absolute()
+    assert report.SHIPPED_DATASET.parent.parent == report.Path(report.__file__).parents[1]
