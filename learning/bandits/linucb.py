@@ -74,6 +74,24 @@ class LinearUCBModel:
         new._last_raw = new._last_features = None
         return new
 
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Every arm's :meth:`RidgeArm.state_dict`, keys prefixed ``arm{a}/``."""
+        state = {"n_actions": np.array(self.n_actions), "dim": np.array(self.dim)}
+        for a, arm in enumerate(self.arms):
+            state.update({f"arm{a}/{k}": v for k, v in arm.state_dict().items()})
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict` output into a model of the same shape and config."""
+        if int(state["n_actions"]) != self.n_actions or int(state["dim"]) != self.dim:
+            raise ValueError("model state does not match n_actions/dim")
+        for a, arm in enumerate(self.arms):
+            prefix = f"arm{a}/"
+            arm.load_state_dict(
+                {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
+            )
+        self._last_raw = self._last_features = None
+
     def nbytes_per_step(self) -> int:
         """Matrix bytes read by one decide (all arms); an update adds ~2x one arm's."""
         return sum(arm.nbytes() for arm in self.arms)
@@ -111,3 +129,24 @@ class LinUCB(Policy):
 
     def update(self, x: np.ndarray, action: int, reward: float) -> None:
         self.model.update(x, action, reward)
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The model's arrays (keys ``model/...``), the policy class and the Generator's
+        bit_generator.state (JSON text): all a checkpoint needs to continue bit for bit."""
+        import json
+
+        state = {f"model/{k}": v for k, v in self.model.state_dict().items()}
+        state["policy"] = np.array(type(self).__name__)
+        state["rng"] = np.array(json.dumps(self.rng.bit_generator.state))
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict` output into a policy of the same class and shape."""
+        import json
+
+        if str(state["policy"]) != type(self).__name__:
+            raise ValueError(f"state of a {state['policy']}, not a {type(self).__name__}")
+        self.model.load_state_dict(
+            {k[len("model/") :]: v for k, v in state.items() if k.startswith("model/")}
+        )
+        self.rng.bit_generator.state = json.loads(str(state["rng"]))

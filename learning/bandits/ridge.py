@@ -181,6 +181,51 @@ class RidgeArm:
             self.n_obs = n
         self._cache_x = None
 
+    # ----------------------------------------------------------------- checkpoints
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The arm's exact state as plain numpy arrays (``np.savez`` without pickle):
+        restoring it with :meth:`load_state_dict` continues bit for bit."""
+        state = {
+            "dim": np.array(self.dim),
+            "lam": np.array(self.lam),
+            "dense_after": np.array(self.dense_after),
+            "dtype": np.array(np.dtype(self.dtype).name),
+            "theta": self.theta.copy(),
+            "n_obs": np.array(self.n_obs),
+        }
+        if self.is_dense:
+            state["dense"] = self._dense.copy(order="F")
+        else:
+            k = self.n_obs
+            state["U"] = self._U[:k].copy()
+            state["M"] = self._M[:k, :k].copy()
+            state["capacity"] = np.array(self._U.shape[0])
+        return state
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore :meth:`state_dict` output (same dim, lam, dense_after and dtype)."""
+        for key, mine in (
+            ("dim", self.dim),
+            ("lam", self.lam),
+            ("dense_after", self.dense_after),
+            ("dtype", np.dtype(self.dtype).name),
+        ):
+            if np.asarray(state[key]).item() != mine:
+                raise ValueError(f"arm state has {key}={np.asarray(state[key]).item()}, not {mine}")
+        self.theta = np.array(state["theta"], dtype=np.float64)
+        self.n_obs = int(state["n_obs"])
+        self._cache_x, self._cache = None, ()
+        if "dense" in state:
+            self._dense = np.asfortranarray(np.array(state["dense"], dtype=self.dtype))
+            self._U, self._M = np.empty((0, self.dim)), np.empty((0, 0))
+            return
+        k, cap = self.n_obs, int(state["capacity"])
+        self._dense = None
+        self._U = np.empty((cap, self.dim))
+        self._U[:k] = state["U"]
+        self._M = np.empty((cap, cap))
+        self._M[:k, :k] = state["M"]
+
     def copy(self, extra_capacity: int = 0) -> RidgeArm:
         """An independent copy, with room for ``extra_capacity`` more low-rank rows."""
         new = RidgeArm.__new__(RidgeArm)
