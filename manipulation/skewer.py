@@ -57,6 +57,13 @@ class SkewerConfig:
     moment_lever_m: a second, lateral-only coupling point this far up the tine makes the
     coupling resist rotation about axes across the tine, as an inserted tine does (one
     point per tine would let a food swing freely about the line of its tines).
+    split_pressure_ratio: edge splitting. An entering tine wedges the tissue apart with a
+    flank pressure p; the ligament of tissue between the tine and the nearest free surface
+    (length l in direction u) holds it in tension up to the tear strength. It splits when
+    p W(u) > sigma_t l(u), W(u) the tine's width seen from u. The ratio p / sigma_t is
+    taken as 1 (the tissue around a cut hole presses on the tine at most at the stress at
+    which it fails in tension); l is measured tip_engagement_m below the entry point, in
+    split_directions horizontal directions (docs/physics.md).
     """
 
     tip_area_m2: float = 1.5e-6
@@ -67,6 +74,8 @@ class SkewerConfig:
     release_clearance_m: float = 5e-4
     tip_engagement_m: float = 0.002
     moment_lever_m: float = 0.004
+    split_pressure_ratio: float = 1.0
+    split_directions: int = 16
 
 
 @dataclass
@@ -102,7 +111,8 @@ class TineState:
 
 @dataclass(frozen=True)
 class SkewerEvent:
-    """A change of a tine's state: puncture, slipped_off or tore_off."""
+    """A change of a tine's state: puncture, slipped_off, tore_off or split (the entering
+    tine split the tissue between it and the surface: a tear at entry)."""
 
     time_s: float
     tine: str
@@ -219,6 +229,7 @@ class SkewerModel:
         self.events: list[SkewerEvent] = []
         self.time_step = plant.time_step()
         self._hull = None
+        self._width_axes_F: dict[str, np.ndarray] = {}  # each tine's width direction in F
 
     @classmethod
     def add_to_plant(cls, plant, scene_graph, fork_body, food_body, food, config=SkewerConfig()):
@@ -227,6 +238,7 @@ class SkewerModel:
         L = config.rod_lever_m
         for name, gid, X_FG, size in _tine_geometries(plant, scene_graph, fork_body):
             axis_F = X_FG.rotation().matrix()[:, 2]
+            model._width_axes_F[name] = X_FG.rotation().matrix()[:, 0]
             tip_F = X_FG.translation() + axis_F * size[2] / 2
             tine = TineState(
                 name, gid, tip_F, axis_F, float(size[0]), float(size[1]), float(size[2])
@@ -323,6 +335,9 @@ class SkewerModel:
                     if float(np.dot(f, axis_W)) >= self.puncture_force_n:
                         self._puncture(root_context, pc, tine, kin.to_food(tip_W), t)
                         new_events.append(self._event(t, tine, "puncture", magnitude))
+                        if self.splits_edge(tine, kin):
+                            split = self._release(pc, tine, t, "tore_off", f, kind="split")
+                            new_events.append(split)
                 else:
                     tine.entry_O = None  # lifted off before piercing: a new entry later
             elif tine.state == INSIDE:
@@ -448,21 +463,66 @@ class SkewerModel:
             self._write_rods(pc, tine)
         return None
 
-    def _inside_food(self, p_O) -> bool:
-        """Whether a food-frame point lies inside the (convex) food shape."""
+    def ligament_m(self, tine: TineState, kin: _Kinematics) -> tuple[float, float]:
+        """(ligament, wedge width) in the horizontal direction where splitting is likeliest:
+        the distance from the tine's flank to the food's surface, measured tip_engagement_m
+        below the entry point, and the tine's width seen from there. Only horizontal
+        directions count: a crack towards a side face runs down the whole inserted length
+        and frees the tine; one towards the top (an oblique tine near its entry) only chips
+        a flake off while the tine stays held below it."""
+        cfg = self.config
+        hull = self._hull_equations()
+        R_OF = kin.R_WO.T @ kin.R_WF
+        a = R_OF @ tine.axis_F
+        a /= np.linalg.norm(a)
+        e_w = R_OF @ self._width_axes_F[tine.name]
+        e_w = e_w - np.dot(e_w, a) * a
+        e_w /= np.linalg.norm(e_w)
+        e_h = np.cross(a, e_w)
+        p = tine.entry_O + cfg.tip_engagement_m * a
+        worst = (math.inf, 0.0, math.inf)
+        inside = hull[:, :3] @ p + hull[:, 3]  # <= 0 inside
+        for k in range(cfg.split_directions):
+            phi = 2 * math.pi * k / cfg.split_directions
+            u = kin.R_WO.T @ np.array([math.cos(phi), math.sin(phi), 0.0])
+            cw, ch = float(np.dot(u, e_w)), float(np.dot(u, e_h))
+            rate = hull[:, :3] @ u
+            ahead = rate > 1e-12
+            reach = float(np.min(-inside[ahead] / rate[ahead])) if np.any(ahead) else math.inf
+            # The cross-section is a width x thickness rectangle: its half-extent along u
+            # and its width seen from u.
+            half = 0.5 * (abs(cw) * tine.width_m + abs(ch) * tine.thickness_m)
+            across = abs(ch) * tine.width_m + abs(cw) * tine.thickness_m
+            ligament = reach - half
+            ratio = ligament / across
+            if ratio < worst[2]:
+                worst = (ligament, across, ratio)
+        return worst[0], worst[1]
+
+    def splits_edge(self, tine: TineState, kin: _Kinematics) -> bool:
+        """Whether the entering tine splits the tissue between it and the food's surface."""
+        ligament, across = self.ligament_m(tine, kin)
+        return ligament < self.config.split_pressure_ratio * across
+
+    def _hull_equations(self) -> np.ndarray:
         if self._hull is None:
             from scipy.spatial import ConvexHull
 
             self._hull = ConvexHull(self.food.surface_points()).equations
-        return bool(np.all(self._hull[:, :3] @ p_O + self._hull[:, 3] <= 1e-9))
+        return self._hull
 
-    def _release(self, pc, tine, t, reason, force) -> SkewerEvent:
+    def _inside_food(self, p_O) -> bool:
+        """Whether a food-frame point lies inside the (convex) food shape."""
+        hull = self._hull_equations()
+        return bool(np.all(hull[:, :3] @ p_O + hull[:, 3] <= 1e-9))
+
+    def _release(self, pc, tine, t, reason, force, kind=None) -> SkewerEvent:
         for cid in tine.constraint_ids:
             self.plant.SetConstraintActiveStatus(pc, cid, False)
         tine.state = RELEASED
         tine.t_release = float(t)
         tine.release_reason = reason
-        return self._event(t, tine, reason, np.linalg.norm(force))
+        return self._event(t, tine, kind or reason, np.linalg.norm(force))
 
     def _separated(self, pc, tine) -> bool:
         query = self.plant.get_geometry_query_input_port().Eval(pc)

@@ -81,6 +81,27 @@ def test_tore_off_when_a_tilted_fork_cuts_through_weak_flesh():
     assert any(e["kind"] == "tore_off" for e in record.events)
 
 
+def test_tines_across_a_carrot_stick_split_it_and_along_it_hold():
+    """Elongated food: with the tine row across the stick (roll 0) the tines enter near its
+    curved sides and split it off; along it (roll 90) a tine row on the crest line holds."""
+    across = [run_trial("isolated", "carrot", "VS-0", seed) for seed in range(4)]
+    along = [run_trial("isolated", "carrot", "VS-90", seed) for seed in range(4)]
+    assert sum(r.success for r in along) > sum(r.success for r in across), (
+        [r.reason for r in across],
+        [r.reason for r in along],
+    )
+    failed = [r for r in across if not r.success]
+    assert failed and all(r.reason == "tore_off" for r in failed)
+    assert all(any(e["kind"] == "split" for e in r.events) for r in failed)
+
+
+def test_a_tine_at_the_centre_of_a_wide_slice_does_not_split_it():
+    """The same mechanism leaves a firm food alone where there is tissue around the tines:
+    every tine of a vertical skewer along an apple slice holds."""
+    record = run_trial("isolated", "apple", "VS-90", 0)
+    assert record.success and not any(e["kind"] == "split" for e in record.events)
+
+
 def test_planning_failed_is_a_record_not_an_exception():
     from pydrake.math import RigidTransform
 
