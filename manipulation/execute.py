@@ -210,6 +210,24 @@ def run_observed_trial(scene: str, food: str, action: str, seed: int, camera=Non
     return ObservedTrial(record, *observation)
 
 
+def render_observation(scene: str, food: str, seed: int, camera=None):
+    """Only the observation of trial ``seed`` (no planning, no simulation): the (rgb, depth)
+    that ``run_observed_trial(scene, food, action, seed)`` returns for any action, so an
+    online learner can look first, choose the action, then run the trial."""
+    from manipulation.foods import get_food, sample_food
+    from manipulation.scene_spec import load_scene, sample_food_pose
+    from manipulation.seeding import stream
+    from manipulation.station import CameraConfig, StationOptions, build_station
+
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError("seed", seed, "a non-negative integer")
+    spec = load_scene(scene)
+    piece = sample_food(get_food(food), stream(int(seed), "food_params"))
+    X_PO = sample_food_pose(spec, piece, stream(int(seed), "food_pose"))
+    options = StationOptions(camera=camera or CameraConfig())
+    return _observe(build_station(spec, piece, X_PO, options))
+
+
 def _observe(station) -> tuple[np.ndarray, np.ndarray]:
     from manipulation.camera import render_rgbd
     from manipulation.kinematics import pregrasp_positions

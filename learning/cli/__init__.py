@@ -23,6 +23,7 @@ SUBCOMMANDS = [
     "sweep",
     "dataset",
     "report",
+    "online",
     "features",
     "experiment",
     "plan",

@@ -1,0 +1,307 @@
+"""``bitesim online``: the closed loop - a bandit learns from simulated acquisitions, asking
+the oracle or a person at the terminal; checkpointed after every step, ``--resume`` continues."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import learning
+from learning.cli.experiment import SHIPPED_CONTEXTS, SHIPPED_TRIALS
+
+ROOT = Path(learning.__file__).resolve().parents[1]
+SHIPPED_WEIGHTS = SHIPPED_CONTEXTS.parent / "spanet.pt"
+SHIPPED_DATASET_DIR = Path("data/dataset")
+DEFAULT_OUT = Path("out/online")
+# Options that make up the OnlineConfig: with --resume, the stored value is used unless the
+# option is given, and a given value must equal the stored one.
+CONFIG_OPTIONS = (
+    "method", "param", "alpha", "w_task", "workload", "foods", "scenes", "items",
+    "attempts", "seed", "expert", "pretrain",
+)  # fmt: skip
+
+
+def shipped(path: Path) -> Path:
+    """A shipped-data path, resolved from the repository root (not the working directory)."""
+    return path if path.is_absolute() else ROOT / path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "online",
+        help="run an online episode: render, context, decide/ask, simulate, learn",
+        description="Food items arrive one by one; for each attempt the wrist camera's view is "
+        "rendered and turned into a context, the policy chooses a robot action or asks the "
+        "expert (the oracle of the success table, or you at the terminal), the action is "
+        "planned and simulated in Drake and its success label is the reward. Live progress "
+        "per step, a summary at the end; the state is checkpointed after every step "
+        "(continue an interrupted episode with --resume).",
+    )
+    g = p.add_argument_group("policy")
+    g.add_argument("--method", choices=("LinUCB", "Exp-Decay", "LinUCB-QG"), default=None,
+                   help="policy (default LinUCB-QG)")  # fmt: skip
+    g.add_argument("--param", type=float, default=None,
+                   help="c of Exp-Decay (default 0.2) or w of LinUCB-QG (default 30)")  # fmt: skip
+    g.add_argument("--alpha", type=float, default=None, help="LinUCB alpha (default 0.1)")
+    g.add_argument("--w-task", type=float, default=None, help="w_task in (0, 1) (default 0.7)")
+    g.add_argument("--workload", choices=("main", "delayed"), default=None,
+                   help="workload model (default main)")  # fmt: skip
+    g.add_argument("--pretrain", choices=("none", "TV", "TA_or_TV", "TA_or_VS"), default=None,
+                   help="pretrain on the dataset's foods whose best pitch is in this set "
+                   "(default TA_or_TV when there is pretraining data, else none)")  # fmt: skip
+    e = p.add_argument_group("episode")
+    e.add_argument("--foods", nargs="+", default=None,
+                   help="foods the items are drawn from (default: D_v of the success table, "
+                   "the foods whose best pitch is VS; all foods without a table)")  # fmt: skip
+    e.add_argument("--scenes", nargs="+", default=None, help="scenes (default: all)")
+    e.add_argument("--items", type=int, default=None, help="food items (default 4)")
+    e.add_argument("--attempts", type=int, default=None, help="attempts per item (default 3)")
+    e.add_argument("--seed", type=int, default=None, help="master seed (default 0)")
+    e.add_argument("--expert", choices=("oracle", "human"), default=None,
+                   help="who answers queries (default oracle)")  # fmt: skip
+    e.add_argument("--preview", choices=("auto", "color", "ascii", "none"), default="auto",
+                   help="terminal preview of the observation for --expert human")  # fmt: skip
+    d = p.add_argument_group("data")
+    d.add_argument("--success-table", type=Path, default=None, metavar="PATH",
+                   help="the oracle's success table: a dataset directory, a trial table, or "
+                   "`bitesim report`'s success_rates.csv / pooled_rates.json (default: the "
+                   f"shipped {SHIPPED_DATASET_DIR})")  # fmt: skip
+    d.add_argument("--context", choices=("auto", "network", "pixels"), default="auto",
+                   help="context function: the trained network, or block-averaged pixels "
+                   "(default auto: the network if its weights exist)")  # fmt: skip
+    d.add_argument("--weights", type=Path, default=None, metavar="FILE",
+                   help=f"network weights (default {SHIPPED_WEIGHTS})")  # fmt: skip
+    d.add_argument(
+        "--bandit-trials",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help=f"pretraining trial table for the network (default {SHIPPED_TRIALS})",
+    )
+    d.add_argument("--bandit-contexts", type=Path, default=None, metavar="FILE",
+                   help=f"its contexts (default {SHIPPED_CONTEXTS})")  # fmt: skip
+    d.add_argument("--dataset", type=Path, default=None, metavar="DIR",
+                   help="trial dataset whose observations give the pixel contexts' "
+                   f"pretraining data (default {SHIPPED_DATASET_DIR})")  # fmt: skip
+    o = p.add_argument_group("output")
+    o.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"checkpoint, observations, steps.csv, summary.json (default {DEFAULT_OUT})",
+    )
+    o.add_argument("--replay", type=Path, default=None, metavar="DIR",
+                   help="write a Meshcat HTML replay of every trial into DIR")  # fmt: skip
+    o.add_argument("--resume", action="store_true",
+                   help="continue the episode checkpointed in --out")  # fmt: skip
+    o.add_argument("--overwrite", action="store_true",
+                   help="start over even if --out holds an episode")  # fmt: skip
+    o.add_argument(
+        "--max-steps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="stop after N steps of this run (continue later with --resume)",
+    )
+    p.set_defaults(func=run)
+
+
+# --------------------------------------------------------------------- resources
+def load_context(args, stored: str | None = None):
+    """The context function the options select (``stored``: a checkpoint's fingerprint,
+    which decides ``--context auto`` on resume)."""
+    from learning.contexts import context_function
+
+    weights = shipped(args.weights or SHIPPED_WEIGHTS)
+    kind = args.context
+    if kind == "auto":
+        if stored is not None:
+            kind = "pixels" if stored.startswith("pixels") else "network"
+        else:
+            kind = "network" if weights.is_file() else "pixels"
+    return context_function(kind, weights if kind == "network" else None)
+
+
+def load_pretraining(args, context):
+    """(Pretraining or None, a note on what was used or what is missing)."""
+    from learning.contexts import PixelContext
+    from learning.online import Pretraining, pretraining_from_dataset
+
+    if isinstance(context, PixelContext):
+        root = shipped(args.dataset or SHIPPED_DATASET_DIR)
+        if not (root / "manifest.json").is_file():
+            return None, f"no pretraining data: {root} is missing"
+        from manipulation.dataset import load_dataset
+
+        pre = pretraining_from_dataset(load_dataset(root), context)
+        return pre, f"pretraining data: pixel contexts of {root} ({pre.data.n_rows} trials)"
+    from learning import bandit_data
+
+    trials = shipped(args.bandit_trials or SHIPPED_TRIALS)
+    contexts = shipped(args.bandit_contexts or SHIPPED_CONTEXTS)
+    missing = [str(p) for p in (trials, contexts) if not p.is_file()]
+    if missing:
+        return None, f"no pretraining data: missing {', '.join(missing)}"
+    data = bandit_data.load_trials(trials, contexts)
+    return Pretraining(data, str(contexts)), f"pretraining data: {contexts} ({data.n_rows} trials)"
+
+
+def load_table(args, needed: bool):
+    """The success table, or None (with a note) when the expert does not need one."""
+    from learning.experts import load_success_table
+    from manipulation.errors import BitesimError
+
+    try:
+        return load_success_table(shipped(args.success_table) if args.success_table else None)
+    except BitesimError:
+        if needed:
+            raise
+        return None
+
+
+def build_config(args, stored=None, table=None, has_pretraining: bool = False):
+    """The OnlineConfig of the options (on resume: the stored one, checked against the
+    options given)."""
+    from learning import online
+    from manipulation.errors import BitesimError
+    from manipulation.foods import food_names
+
+    if stored is not None:
+        base = stored
+        clash = []
+        for opt in CONFIG_OPTIONS:
+            given = getattr(args, opt)
+            if given is None:
+                continue
+            value = _stored_value(stored, opt)
+            if (list(given) if isinstance(given, list) else given) != value:
+                clash.append(f"--{opt.replace('_', '-')} {given} (stored: {value})")
+        if clash:
+            raise BitesimError(
+                "--resume: the checkpoint's episode differs: " + "; ".join(clash)
+                + " (drop these options, or start a new episode elsewhere)"
+            )  # fmt: skip
+        return base
+    method = args.method or "LinUCB-QG"
+    policy = online.policy_config(
+        method, alpha=0.1 if args.alpha is None else args.alpha, param=args.param
+    )
+    if args.foods:
+        foods = tuple(args.foods)
+    elif table is not None:
+        foods = tuple(f for f in table.validation_foods() if f in food_names())
+        if not foods:
+            raise BitesimError(f"the success table {table.source} has no D_v food; use --foods")
+    else:
+        foods = tuple(food_names())
+    kwargs = dict(
+        foods=foods,
+        method=method,
+        policy=policy,
+        w_task=0.7 if args.w_task is None else args.w_task,
+        workload=online.workload_model(args.workload or "main"),
+        items=4 if args.items is None else args.items,
+        attempts=3 if args.attempts is None else args.attempts,
+        seed=0 if args.seed is None else args.seed,
+        expert=args.expert or "oracle",
+        pretrain=args.pretrain or ("TA_or_TV" if has_pretraining else "none"),
+    )
+    if args.scenes:
+        kwargs["scenes"] = tuple(args.scenes)
+    return online.OnlineConfig(**kwargs)
+
+
+def _stored_value(config, opt: str):
+    if opt == "param":  # c of Exp-Decay, w of LinUCB-QG, none for LinUCB
+        return getattr(config.policy, "c", getattr(config.policy, "w", None))
+    if opt == "alpha":
+        return config.linucb.alpha
+    if opt == "workload":
+        return config.workload.name
+    value = getattr(config, opt)
+    return list(value) if isinstance(value, tuple) else value
+
+
+def make_expert(config, table, preview: str):
+    from learning.experts import HumanExpert, OracleExpert
+
+    if config.expert == "oracle":
+        return OracleExpert(table)
+    return HumanExpert(preview=preview)
+
+
+# --------------------------------------------------------------------- run
+def run(args: argparse.Namespace) -> int:
+    import shutil
+
+    from learning import online
+    from manipulation.errors import BitesimError
+
+    if args.max_steps is not None and args.max_steps < 1:
+        raise BitesimError(f"--max-steps must be >= 1, got {args.max_steps}")
+    if args.resume and args.overwrite:
+        raise BitesimError("--resume and --overwrite exclude each other")
+    checkpoint = args.out / online.CHECKPOINT_FILE
+    stored = stored_context = None
+    if args.resume:
+        if not checkpoint.is_file():
+            raise BitesimError(f"--resume: no checkpoint in {args.out}")
+        meta, _ = online.read_checkpoint(checkpoint)
+        stored = online.OnlineConfig.from_dict(meta["config"])
+        stored_context = meta["resources"]["context"]
+    elif checkpoint.exists():
+        if not args.overwrite:
+            raise BitesimError(
+                f"{args.out} already holds an episode; continue it with --resume, or start "
+                "over with --overwrite (or choose another --out)"
+            )
+        checkpoint.unlink()
+        shutil.rmtree(args.out / "observations", ignore_errors=True)
+
+    expert_name = (stored.expert if stored else None) or args.expert or "oracle"
+    table = load_table(args, needed=expert_name == "oracle")
+    context = load_context(args, stored_context)
+    pretraining, note = load_pretraining(args, context)
+    config = build_config(args, stored, table, pretraining is not None)
+    if config.pretrain != "none" and pretraining is None:
+        raise BitesimError(f"--pretrain {config.pretrain}: {note}")
+    if config.pretrain == "none":
+        pretraining_note = note + "; the policy starts without pretraining"
+    else:
+        pretraining_note = note
+    print(f"bitesim online: {config.describe()}")
+    print(f"  foods: {', '.join(config.foods)}; scenes: {', '.join(config.scenes)}")
+    print(f"  contexts: {context.name}")
+    print(f"  {pretraining_note}")
+    print(f"  success table: {table.source if table else 'none (no oracle metrics)'}")
+    episode = online.OnlineEpisode(
+        config,
+        context,
+        make_expert(config, table, args.preview),
+        args.out,
+        table=table,
+        pretraining=pretraining,
+        replay_dir=args.replay,
+    )
+    result = episode.run(resume=args.resume, max_steps=args.max_steps)
+    if not result.finished:
+        print(
+            f"stopped after {len(result.steps)}/{config.n_steps} steps; continue with "
+            f"`bitesim online --out {args.out} --resume`"
+        )
+        return 0
+    print()
+    for line in online.summary_lines(result):
+        print(line)
+    stages = online.stage_times(result.steps)
+    total = sum(stages.values())
+    print(
+        "wall time per stage (s): "
+        + ", ".join(f"{k} {v:.1f}" for k, v in stages.items())
+        + f"; total {total:.1f}"
+    )
+    print(f"written: {', '.join(str(p) for p in result.files)}; checkpoint {checkpoint}")
+    if args.replay:
+        print(f"replays: {args.replay}/step_*.html")
+    return 0

@@ -1,0 +1,730 @@
+"""The closed loop: a bandit learns online from simulated acquisitions (``bitesim online``).
+
+An episode presents ``items`` food items one after another; each gets ``attempts``
+consecutive steps. At every step:
+
+1. **render** - the item's food is placed in the item's scene from the step's trial seed and
+   the wrist camera's pre-grasp RGB-D view is rendered
+   (:func:`manipulation.execute.render_observation`: the observation ``run_observed_trial``
+   would store, before any contact, the same whichever action follows);
+2. **features** - a :class:`learning.contexts.ContextFn` turns it into a context, scaled as
+   the offline replay scales its dataset (below);
+3. **decide** - the policy (LinUCB, Exp-Decay or LinUCB-QG; ``StepInfo.query_cost`` is the
+   workload model's c_CL(t)) picks a robot action or the query action;
+4. on a query the **expert** answers (the oracle's best action for the food, or the person
+   at the terminal; a person may answer "skip": the robot then takes its own argmax-UCB
+   action);
+5. **plan + simulate** - the executed action (the policy's or the expert's) is planned and
+   simulated in Drake (:func:`manipulation.execute.run_trial`, same seed); the physics'
+   success label is the reward, the policy updates the executed action's arm with it, and
+   the workload state advances (a query raises it, a skipped one too: the person was asked);
+6. **checkpoint** - the policy's matrices and Generator state, the workload, the step
+   counter and the log so far are written atomically (one ``.npz``, tmp + ``os.replace``).
+
+Decisions (method.md leaves them open; they follow :mod:`learning.environment`):
+
+* An item is a (food, scene) pair; the foods come in a seeded random order (a new
+  permutation each time the list is used up), each item's scene is drawn uniformly from
+  ``scenes``. Every attempt is a *fresh piece* of the item's food (its own trial seed, so its
+  own size, pose and perception error), like the replay's ``fresh_observation=True``.
+* Trial seeds: ``sha256("bitesim-online/{seed}/{t}")`` (63 bits); the item plan from
+  ``SeedSequence(seed, spawn_key=(3,))``; the policy's Generator from
+  ``SeedSequence(seed, spawn_key=(1, 0))`` (policy seed 0 of ``learning.experiment``).
+* Contexts are divided by one global scale, the median row norm of the pretraining
+  dataset's contexts (the replay's ``scaling="global"``); without a dataset each context is
+  scaled to unit norm. The policy appends the bias.
+* The policy is pretrained on the dataset's foods whose best pitch is in the ``pretrain``
+  setting (default TA or TV, D_p), exactly as the offline experiment.
+* Metrics: the per-step task reward is the observed label (the simulator's s(x, a) is not
+  known in closed form), so ``r_task`` is the episode's success rate; when a success table
+  is available, ``r_task_table`` is the mean table rate of the executed actions and
+  ``r_kappa`` is computed from its best actions (window 10). r_CL is reported as per-step
+  mean and episode total; ``M_wt`` and ``M_wc`` use the **episode total** (the experiment's
+  default ``cl_scale``). All of them come from ``EpisodeRecord.summary`` and
+  :mod:`learning.metrics`.
+
+Resuming (``resume=True``) reads the checkpoint, checks that the configuration and the
+resources (context function, pretraining data, success table) are the same, restores the
+policy, the workload and the log, and continues with the next step: the final log, metrics
+and policy state equal those of an uninterrupted run, bit for bit.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from learning import metrics
+from learning.bandit_data import PRETRAIN_SETTINGS, BanditDataset
+from learning.bandits import (
+    QUERY,
+    ExpDecay,
+    ExpDecayConfig,
+    LinearUCBModel,
+    LinUCB,
+    LinUCBConfig,
+    LinUCBQueryGap,
+    QueryGapConfig,
+    StepInfo,
+)
+from learning.contexts import ContextFn
+from learning.environment import EnvConfig, EpisodeRecord, Replay
+from learning.experiment import METHODS
+from learning.experts import Expert, Query, SuccessTable
+from learning.workload import MAIN, MODELS, Workload, WorkloadConfig
+from manipulation.errors import BitesimError, ConfigError
+from manipulation.primitives import ACTIONS
+
+EXPERTS = ("oracle", "human")
+CHECKPOINT_FILE = "checkpoint.npz"
+CHECKPOINT_VERSION = 1
+KAPPA_WINDOW = 10
+POLICY_CONFIGS = {"LinUCB": LinUCBConfig, "Exp-Decay": ExpDecayConfig, "LinUCB-QG": QueryGapConfig}
+STAGES = ("render", "features", "decide", "expert", "plan", "simulate", "checkpoint")
+
+
+def _default_scenes() -> tuple[str, ...]:
+    from manipulation.scene_spec import scene_names
+
+    return tuple(scene_names())
+
+
+@dataclass(frozen=True)
+class OnlineConfig:
+    """Everything an episode's decisions depend on (besides the context function and the
+    data). ``policy`` is the method's config: LinUCBConfig, ExpDecayConfig(c) or
+    QueryGapConfig(w)."""
+
+    foods: tuple[str, ...]
+    method: str = "LinUCB-QG"
+    policy: LinUCBConfig | ExpDecayConfig | QueryGapConfig = field(
+        default_factory=lambda: QueryGapConfig(w=30.0)
+    )
+    w_task: float = 0.7
+    workload: WorkloadConfig = MAIN
+    scenes: tuple[str, ...] = field(default_factory=_default_scenes)
+    items: int = 4
+    attempts: int = 3
+    seed: int = 0
+    expert: str = "oracle"
+    pretrain: str = "TA_or_TV"
+
+    def __post_init__(self) -> None:
+        from manipulation.foods import food_names
+        from manipulation.scene_spec import scene_names
+
+        object.__setattr__(self, "foods", tuple(self.foods))
+        object.__setattr__(self, "scenes", tuple(self.scenes))
+        if self.method not in METHODS:
+            raise ConfigError("method", self.method, METHODS)
+        if not isinstance(self.policy, POLICY_CONFIGS[self.method]):
+            kind = POLICY_CONFIGS[self.method].__name__
+            raise ConfigError("policy", self.policy, f"a {kind} for {self.method}")
+        if not (isinstance(self.w_task, (int, float)) and 0.0 < self.w_task < 1.0):
+            raise ConfigError("w_task", self.w_task, "a number in (0, 1)")
+        if not isinstance(self.workload, WorkloadConfig):
+            raise ConfigError("workload", self.workload, "a WorkloadConfig")
+        for kind, names, valid in (
+            ("foods", self.foods, food_names()),
+            ("scenes", self.scenes, scene_names()),
+        ):
+            if not names:
+                raise ConfigError(kind, "(empty)", sorted(valid))
+            for name in names:
+                if name not in valid:
+                    raise ConfigError(kind, name, sorted(valid))
+        for name in ("items", "attempts"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                raise ConfigError(name, v, "an int >= 1")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise ConfigError("seed", self.seed, "an int >= 0")
+        if self.expert not in EXPERTS:
+            raise ConfigError("expert", self.expert, EXPERTS)
+        if self.pretrain not in PRETRAIN_SETTINGS:
+            raise ConfigError("pretrain", self.pretrain, PRETRAIN_SETTINGS)
+
+    @property
+    def n_steps(self) -> int:
+        return self.items * self.attempts
+
+    @property
+    def linucb(self) -> LinUCBConfig:
+        return self.policy if isinstance(self.policy, LinUCBConfig) else self.policy.linucb
+
+    def to_dict(self) -> dict:
+        """Plain JSON data (``from_dict`` inverts it)."""
+        d = asdict(self)
+        d["foods"], d["scenes"] = list(self.foods), list(self.scenes)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> OnlineConfig:
+        d = dict(d)
+        pol = dict(d["policy"])
+        if "linucb" in pol:
+            pol["linucb"] = LinUCBConfig(**pol["linucb"])
+        d["policy"] = POLICY_CONFIGS[d["method"]](**pol)
+        d["workload"] = WorkloadConfig(**d["workload"])
+        return cls(**d)
+
+    def describe(self) -> str:
+        lin = self.linucb
+        param = ""
+        if isinstance(self.policy, ExpDecayConfig):
+            param = f" c={self.policy.c:g}"
+        elif isinstance(self.policy, QueryGapConfig):
+            param = f" w={self.policy.w:g}"
+        return (
+            f"{self.method}{param} (alpha={lin.alpha:g}, lambda={lin.lam:g}), w_task="
+            f"{self.w_task:g}, workload {self.workload.name}, {self.items} items x "
+            f"{self.attempts} attempts, seed {self.seed}, expert {self.expert}, pretraining "
+            f"{self.pretrain}"
+        )
+
+
+def policy_config(
+    method: str, alpha: float = 0.1, lam: float = 0.1, param: float | None = None
+) -> LinUCBConfig | ExpDecayConfig | QueryGapConfig:
+    """The policy config of ``method``; ``param`` is c (Exp-Decay, default 0.2) or w
+    (LinUCB-QG, default 30); LinUCB takes none."""
+    lin = LinUCBConfig(alpha=alpha, lam=lam)
+    if method == "LinUCB":
+        if param is not None:
+            raise ConfigError("param", param, "none for LinUCB (it never queries)")
+        return lin
+    if method == "Exp-Decay":
+        return ExpDecayConfig(c=0.2 if param is None else param, linucb=lin)
+    if method == "LinUCB-QG":
+        return QueryGapConfig(w=30.0 if param is None else param, linucb=lin)
+    raise ConfigError("method", method, METHODS)
+
+
+def workload_model(name: str) -> WorkloadConfig:
+    if name not in MODELS:
+        raise ConfigError("workload", name, MODELS)
+    return MODELS[name]
+
+
+# --------------------------------------------------------------------- the plan
+@dataclass(frozen=True)
+class PlannedStep:
+    t: int
+    item: int
+    attempt: int
+    food: str
+    scene: str
+    seed: int
+
+
+def step_seed(master: int, t: int) -> int:
+    text = f"bitesim-online/{master}/{t}".encode()
+    return int.from_bytes(hashlib.sha256(text).digest()[:8], "big") & (2**63 - 1)
+
+
+def plan_online(config: OnlineConfig) -> list[PlannedStep]:
+    """The items, their scenes and every step's trial seed (fixed by the master seed)."""
+    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(3,)))
+    foods: list[str] = []
+    while len(foods) < config.items:
+        foods += [config.foods[i] for i in rng.permutation(len(config.foods))]
+    scenes = [config.scenes[i] for i in rng.integers(len(config.scenes), size=config.items)]
+    steps = []
+    for i in range(config.items):
+        for j in range(config.attempts):
+            t = i * config.attempts + j
+            steps.append(PlannedStep(t, i, j, foods[i], scenes[i], step_seed(config.seed, t)))
+    return steps
+
+
+# --------------------------------------------------------------------- pretraining
+@dataclass(frozen=True, eq=False)
+class Pretraining:
+    """The bandit dataset the policy starts from and the context scale derived from it."""
+
+    data: BanditDataset
+    source: str = ""
+
+    @property
+    def scale(self) -> float:
+        """The replay's global scale: the median row norm of the dataset's contexts."""
+        return float(np.median(np.linalg.norm(np.asarray(self.data.contexts), axis=1)))
+
+    def fingerprint(self) -> str:
+        h = hashlib.sha256()
+        for arr in (self.data.contexts, self.data.food, self.data.action, self.data.success):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        h.update(json.dumps(list(self.data.food_names)).encode())
+        return h.hexdigest()[:16]
+
+
+def pretraining_from_dataset(dataset, context: ContextFn, source: str = "") -> Pretraining:
+    """Contexts of every trial of a ``manipulation.dataset`` dataset by ``context`` (for a
+    context function without precomputed contexts, e.g. pixels)."""
+    from learning.bandit_data import from_trials
+
+    rgb, depth = dataset.observations()
+    contexts = context.batch(rgb, depth, list(dataset.trials["scene"].astype(str)))
+    return Pretraining(from_trials(dataset.trials, contexts), source or str(dataset.root))
+
+
+def build_policy(config: OnlineConfig, dim: int, pretraining: Pretraining | None, fit: bool = True):
+    """The episode's policy, pretrained on the ``config.pretrain`` foods of the data
+    (``fit=False``: not fitted, for a checkpoint to overwrite)."""
+    lin = config.linucb
+    n = len(ACTIONS)
+    model = LinearUCBModel(lin, n, dim)
+    if pretraining is not None and pretraining.data.dim != dim:
+        raise BitesimError(
+            f"pretraining contexts ({pretraining.source}) have d={pretraining.data.dim}, the "
+            f"context function gives d={dim}"
+        )
+    if fit and pretraining is not None:
+        data = pretraining.data
+        foods = data.foods_with_best_pitch(PRETRAIN_SETTINGS[config.pretrain])
+        if foods:
+            replay = Replay(data, EnvConfig(scaling="global"))
+            model.pretrain(*replay.pretraining_rows(foods))
+    elif fit and config.pretrain != "none":
+        raise BitesimError(
+            f"pretraining {config.pretrain!r} needs a bandit dataset (contexts + trials); "
+            "give one, or use pretraining 'none'"
+        )
+    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(1, 0)))
+    if config.method == "LinUCB":
+        return LinUCB(lin, n, dim, rng, model)
+    if config.method == "Exp-Decay":
+        return ExpDecay(config.policy, n, dim, rng, model)
+    return LinUCBQueryGap(config.policy, n, dim, rng, model)
+
+
+# --------------------------------------------------------------------- results
+@dataclass
+class OnlineResult:
+    config: OnlineConfig
+    steps: list[dict]  # one dict per finished step (see OnlineEpisode.step)
+    summary: dict  # episode metrics (empty until the episode is complete)
+    policy: object
+    contexts: np.ndarray
+    finished: bool
+    files: list[Path] = field(default_factory=list)
+
+
+def episode_record(steps: list[dict]) -> EpisodeRecord:
+    """The offline environment's record of the finished steps (reward = label)."""
+    label = np.array([s["success"] for s in steps], dtype=float)
+    best = np.array([bool(s["best_hit"]) for s in steps], dtype=bool)
+    return EpisodeRecord(
+        executed=np.array([s["executed"] for s in steps], dtype=int),
+        queried=np.array([s["queried"] for s in steps], dtype=bool),
+        success_executed=label,
+        best_hit=best,
+        rewards=label,
+        item_of_step=np.array([s["item"] for s in steps], dtype=int),
+        trial_of_step=np.array([s["attempt"] for s in steps], dtype=int),
+    )
+
+
+def summarise(
+    steps: list[dict], config: OnlineConfig, with_table: bool
+) -> dict[str, float | int | None]:
+    """Episode metrics of the finished steps (see the module docstring)."""
+    if not steps:
+        return {}
+    s = episode_record(steps).summary(config.workload, KAPPA_WINDOW)
+    out: dict = {"steps": len(steps), "successes": int(sum(x["success"] for x in steps))}
+    out["queries"] = int(sum(x["queried"] for x in steps))
+    out["skipped"] = int(sum(x["skipped"] for x in steps))
+    out.update(s)
+    if with_table:
+        out["r_task_table"] = metrics.r_task(np.array([x["s_table"] for x in steps]))
+    else:
+        out["r_kappa"] = None
+        out["r_task_table"] = None
+    out["M_wt"] = metrics.m_wt(config.w_task, s["r_task"], s["r_cl_total"])
+    out["M_wc"] = metrics.m_wc(config.w_task, s["r_kappa"], s["r_cl_total"]) if with_table else None
+    return out
+
+
+def _fmt(x, spec=".3f") -> str:
+    return "n/a" if x is None else format(x, spec)
+
+
+def summary_lines(result: OnlineResult) -> list[str]:
+    """The end-of-episode table: one row per item, then the metrics."""
+    rows = [("item", "food", "scene", "attempts", "ok", "queries", "executed", "oracle")]
+    by_item: dict[int, list[dict]] = {}
+    for s in result.steps:
+        by_item.setdefault(s["item"], []).append(s)
+    for item, ss in by_item.items():
+        executed = " ".join(
+            s["action"] + ("?" if s["queried"] and not s["skipped"] else "") for s in ss
+        )
+        rows.append(
+            (
+                str(item + 1),
+                ss[0]["food"],
+                ss[0]["scene"],
+                str(len(ss)),
+                str(sum(s["success"] for s in ss)),
+                str(sum(s["queried"] for s in ss)),
+                executed,
+                ss[0]["oracle"] or "-",
+            )
+        )
+    widths = [max(len(r[j]) for r in rows) for j in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in rows]
+    lines.append("(? = the expert's answer to a query)")
+    m = result.summary
+    if m:
+        lines += [
+            "",
+            f"steps {m['steps']}: {m['successes']} acquired, {m['queries']} queries "
+            f"({m['skipped']} skipped), f_q {m['f_q']:.3f}",
+            f"r_task {m['r_task']:.3f} (success rate; table rate of the executed actions "
+            f"{_fmt(m['r_task_table'])}), r_kappa {_fmt(m['r_kappa'])}",
+            f"r_CL episode total {m['r_cl_total']:.4f}, per step {m['r_cl_mean']:.5f}",
+            f"M_wt {m['M_wt']:.4f}, M_wc {_fmt(m['M_wc'], '.4f')} (w_task "
+            f"{result.config.w_task:g}, r_CL as episode total)",
+        ]
+    return lines
+
+
+# --------------------------------------------------------------------- checkpoints
+def _atomic_savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "wb") as f:
+            np.savez(f, **arrays)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def read_checkpoint(path: Path) -> tuple[dict, dict[str, np.ndarray]]:
+    """(metadata, arrays) of a checkpoint file."""
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            arrays = {k: f[k] for k in f.files}
+        meta = json.loads(str(arrays.pop("meta")))
+    except (OSError, ValueError, KeyError) as err:
+        raise BitesimError(f"{path}: not a readable online checkpoint ({err})") from None
+    if meta.get("version") != CHECKPOINT_VERSION:
+        raise BitesimError(f"{path}: checkpoint version {meta.get('version')}, expected 1")
+    return meta, arrays
+
+
+def checkpoint_config(path: Path) -> OnlineConfig:
+    """The configuration stored in a checkpoint."""
+    meta, _ = read_checkpoint(path)
+    return OnlineConfig.from_dict(meta["config"])
+
+
+# --------------------------------------------------------------------- the episode
+def _now() -> float:
+    return time.perf_counter()
+
+
+class OnlineEpisode:
+    """One online episode (see the module docstring).
+
+    ``out_dir`` gets the checkpoint, ``observations/step_NNN.png``, ``steps.csv`` and
+    ``summary.json``; ``replay_dir`` (optional) a Meshcat HTML replay of every trial;
+    ``progress(line)`` receives the live progress lines (default: print).
+    """
+
+    def __init__(
+        self,
+        config: OnlineConfig,
+        context: ContextFn,
+        expert: Expert,
+        out_dir: str | Path,
+        table: SuccessTable | None = None,
+        pretraining: Pretraining | None = None,
+        replay_dir: str | Path | None = None,
+        progress: Callable[[str], None] | None = None,
+    ):
+        if config.expert != expert.name:
+            raise BitesimError(f"config.expert is {config.expert!r}, the expert {expert.name!r}")
+        self.config = config
+        self.context = context
+        self.expert = expert
+        self.table = table
+        self.pretraining = pretraining
+        self.out = Path(out_dir)
+        self.replay_dir = Path(replay_dir) if replay_dir is not None else None
+        self.progress = progress or (lambda line: print(line, flush=True))
+        self.plan = plan_online(config)
+        self.checkpoint_path = self.out / CHECKPOINT_FILE
+        if table is not None:
+            for food in config.foods:
+                table.row(food)  # every food must be in the table (clear error early)
+        self.steps: list[dict] = []
+        self.contexts = np.empty((0, context.dim))
+        self.policy = None
+        self.workload = Workload(config.workload)
+
+    # ------------------------------------------------------------- resources
+    def resources(self) -> dict:
+        return {
+            "context": self.context.fingerprint(),
+            "dim": int(self.context.dim),
+            "pretraining": self.pretraining.fingerprint() if self.pretraining else None,
+            "table": self.table.fingerprint() if self.table else None,
+        }
+
+    def scale_context(self, raw: np.ndarray) -> np.ndarray:
+        raw = np.asarray(raw, dtype=np.float64)
+        if self.pretraining is not None:
+            scale = self.pretraining.scale
+            return raw / scale if scale > 0 else raw
+        norm = float(np.linalg.norm(raw))
+        return raw / norm if norm > 0 else raw
+
+    # ------------------------------------------------------------- state
+    def start(self, resume: bool = False) -> None:
+        """Build the policy fresh, or restore it (and the log) from the checkpoint."""
+        if resume:
+            if not self.checkpoint_path.is_file():
+                raise BitesimError(f"--resume: no checkpoint in {self.out}")
+            meta, arrays = read_checkpoint(self.checkpoint_path)
+            if meta["config"] != self.config.to_dict():
+                stored = meta["config"]
+                mine = self.config.to_dict()
+                diff = [k for k in mine if stored.get(k) != mine[k]]
+                raise BitesimError(
+                    f"{self.checkpoint_path}: made with another configuration (differs in: "
+                    f"{', '.join(diff)})"
+                )
+            if meta["resources"] != self.resources():
+                diff = [k for k, v in self.resources().items() if meta["resources"].get(k) != v]
+                raise BitesimError(
+                    f"{self.checkpoint_path}: made with other {', '.join(diff)} "
+                    "(context function, pretraining data or success table)"
+                )
+            self.policy = build_policy(self.config, self.context.dim, self.pretraining, fit=False)
+            self.policy.load_state_dict(
+                {k[len("policy/") :]: v for k, v in arrays.items() if k.startswith("policy/")}
+            )
+            self.workload.v = float(meta["workload_v"])
+            self.steps = list(meta["steps"])
+            self.contexts = arrays["contexts"]
+            if len(self.steps) != int(meta["t"]) or self.contexts.shape[0] != len(self.steps):
+                raise BitesimError(f"{self.checkpoint_path}: inconsistent checkpoint")
+            return
+        if self.checkpoint_path.exists():
+            raise BitesimError(
+                f"{self.out} already holds an episode ({CHECKPOINT_FILE}); continue it with "
+                "--resume, or choose another --out (or --overwrite)"
+            )
+        self.policy = build_policy(self.config, self.context.dim, self.pretraining)
+
+    def save(self) -> None:
+        meta = {
+            "version": CHECKPOINT_VERSION,
+            "config": self.config.to_dict(),
+            "resources": self.resources(),
+            "t": len(self.steps),
+            "n_steps": self.config.n_steps,
+            "workload_v": self.workload.v,
+            "steps": self.steps,
+        }
+        arrays = {f"policy/{k}": v for k, v in self.policy.state_dict().items()}
+        arrays["contexts"] = self.contexts
+        arrays["meta"] = np.array(json.dumps(meta))
+        self.out.mkdir(parents=True, exist_ok=True)
+        _atomic_savez(self.checkpoint_path, arrays)
+
+    @property
+    def finished(self) -> bool:
+        return len(self.steps) >= self.config.n_steps
+
+    # ------------------------------------------------------------- one step
+    def step(self) -> dict:
+        """Run the next step and checkpoint; returns its log entry."""
+        from manipulation.execute import render_observation, run_trial
+
+        p = self.plan[len(self.steps)]
+        cfg = self.config
+        times = dict.fromkeys(STAGES, 0.0)
+        tic = _now()
+        rgb, depth = render_observation(p.scene, p.food, p.seed)
+        image = self.out / "observations" / f"step_{p.t:03d}.png"
+        _write_png(image, rgb)
+        times["render"] = _now() - tic
+
+        tic = _now()
+        x = self.scale_context(self.context(rgb, depth, p.scene))
+        times["features"] = _now() - tic
+
+        tic = _now()
+        info = StepInfo(
+            t=p.t,
+            item_index=p.item,
+            first_trial=p.attempt == 0,
+            query_cost=self.workload.query_cost(),
+        )
+        choice = self.policy.decide(x, info)
+        times["decide"] = _now() - tic
+        queried = choice == QUERY
+        skipped = False
+        answer = None
+        if queried:
+            tic = _now()
+            query = Query(p.t, cfg.n_steps, p.item, p.attempt, cfg.attempts, p.food, p.scene,
+                          image, rgb)  # fmt: skip
+            answer = self.expert.answer(query)
+            times["expert"] = _now() - tic
+            if answer is None:  # "skip": the robot acts on its own (argmax UCB)
+                skipped = True
+                tic = _now()
+                action = LinUCB.decide(self.policy, x, info)
+                times["decide"] += _now() - tic
+            else:
+                action = int(answer)
+        else:
+            action = int(choice)
+
+        if self.replay_dir is not None:
+            from manipulation.replay import record_trial_html
+
+            path = self.replay_dir / f"step_{p.t:03d}_{p.food}_{ACTIONS[action]}.html"
+            record, _ = record_trial_html(path, p.scene, p.food, ACTIONS[action], p.seed)
+        else:
+            record = run_trial(p.scene, p.food, ACTIONS[action], p.seed)
+        times["plan"] = record.wall_build_s + record.wall_plan_s
+        times["simulate"] = record.wall_sim_s
+        reward = float(record.success)
+
+        tic = _now()
+        self.policy.update(x, action, reward)
+        times["decide"] += _now() - tic
+        cost = self.workload.step(queried)
+
+        s_table, best_hit, oracle = float("nan"), False, None
+        if self.table is not None:
+            row = self.table.row(p.food)
+            s_table = float(row[action])
+            best_hit = bool(s_table >= np.nanmax(row) - 1e-12)
+            oracle = ACTIONS[self.table.best(p.food)]
+        entry = {
+            **asdict(p),
+            "decision": "query" if queried else ACTIONS[choice],
+            "queried": queried,
+            "skipped": skipped,
+            "answer": None if answer is None else ACTIONS[answer],
+            "executed": action,
+            "action": ACTIONS[action],
+            "success": bool(record.success),
+            "reason": record.reason,
+            "query_cost": info.query_cost,
+            "cost": cost,
+            "v": self.workload.v,
+            "s_table": s_table,
+            "best_hit": best_hit,
+            "oracle": oracle,
+            "peak_force_n": record.peak_force_n,
+        }
+        self.steps.append(entry)
+        self.contexts = np.vstack([self.contexts, x[None]])
+        # Wall times are the only entries that differ between runs; the checkpoint gets
+        # every stage but its own write.
+        entry["wall"] = {k: round(v, 6) for k, v in times.items()}
+        tic = _now()
+        self.save()
+        entry["wall"]["checkpoint"] = round(_now() - tic, 6)
+        return entry
+
+    def progress_line(self, entry: dict) -> str:
+        cfg = self.config
+        done = self.steps
+        r_task = metrics.r_task(np.array([s["success"] for s in done], dtype=float))
+        r_cl = metrics.r_cl_total(np.array([s["cost"] for s in done]))
+        m_wt = metrics.m_wt(cfg.w_task, r_task, r_cl)
+        if entry["queried"]:
+            how = "query -> skip, robot " if entry["skipped"] else "query -> expert "
+            chosen = how + entry["action"]
+        else:
+            chosen = "robot " + entry["action"]
+        outcome = "success" if entry["success"] else f"failure ({entry['reason']})"
+        return (
+            f"[{entry['t'] + 1:>3}/{cfg.n_steps}] item {entry['item'] + 1} "
+            f"{entry['food']}/{entry['scene']} #{entry['attempt'] + 1}: {chosen:24s} "
+            f"{outcome:22s} v_t {entry['v']:.4f}  r_task {r_task:.3f}  r_CL {r_cl:.4f}  "
+            f"M_wt {m_wt:.4f}  ({sum(entry['wall'].values()):.1f} s)"
+        )
+
+    # ------------------------------------------------------------- the loop
+    def run(self, resume: bool = False, max_steps: int | None = None) -> OnlineResult:
+        """Run (or continue) the episode; ``max_steps`` stops after that many steps of this
+        call (the checkpoint keeps the rest for ``resume``)."""
+        self.start(resume)
+        if resume:
+            self.progress(
+                f"resuming {self.checkpoint_path}: {len(self.steps)}/{self.config.n_steps} "
+                "steps done"
+            )
+        ran = 0
+        while not self.finished and (max_steps is None or ran < max_steps):
+            entry = self.step()
+            ran += 1
+            self.progress(self.progress_line(entry))
+        return self.result()
+
+    def result(self) -> OnlineResult:
+        finished = self.finished
+        summary = summarise(self.steps, self.config, self.table is not None) if finished else {}
+        result = OnlineResult(
+            self.config, self.steps, summary, self.policy, self.contexts, finished
+        )
+        if finished:
+            result.files = write_outputs(result, self.out)
+        return result
+
+
+def _write_png(path: Path, rgb: np.ndarray) -> None:
+    from PIL import Image
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    Image.fromarray(np.asarray(rgb, dtype=np.uint8)).save(tmp, format="PNG")
+    os.replace(tmp, path)
+
+
+STEP_COLUMNS = (
+    "t", "item", "attempt", "food", "scene", "seed", "decision", "queried", "skipped",
+    "answer", "action", "success", "reason", "query_cost", "cost", "v", "s_table",
+    "best_hit", "oracle", "peak_force_n",
+)  # fmt: skip
+
+
+def write_outputs(result: OnlineResult, out: Path) -> list[Path]:
+    """steps.csv (one row per step, with the wall time per stage) and summary.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    steps_path = out / "steps.csv"
+    with open(steps_path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow([*STEP_COLUMNS, *(f"wall_{k}_s" for k in STAGES)])
+        for s in result.steps:
+            wall = s.get("wall", {})
+            writer.writerow([s[c] for c in STEP_COLUMNS] + [wall.get(k, "") for k in STAGES])
+    summary_path = out / "summary.json"
+    summary_path.write_text(
+        json.dumps({"config": result.config.to_dict(), "summary": result.summary}, indent=2) + "\n"
+    )
+    return [steps_path, summary_path]
+
+
+def stage_times(steps: list[dict]) -> dict[str, float]:
+    """Total wall seconds per stage over the steps."""
+    return {k: float(sum(s.get("wall", {}).get(k, 0.0) for s in steps)) for k in STAGES}

@@ -1,0 +1,252 @@
+"""The online loop: configuration, plan, experts' tables, rendering first, and a resumed
+episode (after SIGKILL) equal bit for bit to an uninterrupted one.
+
+The episodes are tiny (2 items x 2 attempts, every step a real Drake trial) and use the
+pixel context function (block-averaged RGB-D, d = 576) without pretraining, so they need
+neither the shipped dataset nor a trained network.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from learning import online
+from learning.bandits import ExpDecayConfig, LinUCBConfig, QueryGapConfig
+from learning.contexts import PixelContext
+from learning.experts import (
+    OracleExpert,
+    SuccessTable,
+    load_success_table,
+    parse_answer,
+    terminal_preview,
+)
+from learning.workload import DELAYED
+from manipulation.errors import BitesimError, ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+RATES = {
+    "carrot": {"VS-0": 0.2, "VS-90": 0.9, "TV-0": 0.5, "TV-90": 0.4, "TA-0": 0.3, "TA-90": 0.1},
+    "banana": {"VS-0": 0.8, "VS-90": 0.3, "TV-0": 0.2, "TV-90": 0.6, "TA-0": 0.1, "TA-90": 0.2},
+}
+
+
+@pytest.fixture(scope="module")
+def table_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("table") / "pooled_rates.json"
+    path.write_text(json.dumps(RATES))
+    return path
+
+
+def tiny_config(**changes) -> online.OnlineConfig:
+    base = dict(
+        foods=("banana", "carrot"),
+        method="LinUCB-QG",
+        policy=QueryGapConfig(w=0.5),
+        scenes=("isolated", "wall"),
+        items=2,
+        attempts=2,
+        seed=0,
+        expert="oracle",
+        pretrain="none",
+    )
+    return online.OnlineConfig(**{**base, **changes})
+
+
+# --------------------------------------------------------------------- no simulation
+@pytest.mark.parametrize(
+    ("changes", "field"),
+    [
+        ({"method": "UCB"}, "method"),
+        ({"method": "LinUCB"}, "policy"),  # a QueryGapConfig for LinUCB
+        ({"w_task": 1.0}, "w_task"),
+        ({"foods": ()}, "foods"),
+        ({"foods": ("pizza",)}, "foods"),
+        ({"scenes": ("moon",)}, "scenes"),
+        ({"items": 0}, "items"),
+        ({"attempts": 1.5}, "attempts"),
+        ({"seed": -1}, "seed"),
+        ({"expert": "crowd"}, "expert"),
+        ({"pretrain": "TA"}, "pretrain"),
+    ],
+)
+def test_config_errors_name_the_field(changes, field):
+    with pytest.raises(ConfigError) as err:
+        tiny_config(**changes)
+    assert err.value.field == field
+
+
+def test_config_roundtrips_through_json():
+    for cfg in (
+        tiny_config(),
+        tiny_config(method="LinUCB", policy=LinUCBConfig(alpha=0.3)),
+        tiny_config(method="Exp-Decay", policy=ExpDecayConfig(c=0.5), workload=DELAYED),
+    ):
+        again = online.OnlineConfig.from_dict(json.loads(json.dumps(cfg.to_dict())))
+        assert again == cfg
+
+
+def test_plan_is_seeded_and_laid_out_by_item():
+    cfg = tiny_config(items=5, attempts=3)
+    plan = online.plan_online(cfg)
+    assert plan == online.plan_online(cfg)
+    assert [p.t for p in plan] == list(range(15))
+    assert [(p.item, p.attempt) for p in plan[:4]] == [(0, 0), (0, 1), (0, 2), (1, 0)]
+    for i in range(5):
+        same = {(p.food, p.scene) for p in plan if p.item == i}
+        assert len(same) == 1  # one food and scene per item
+    assert len({p.seed for p in plan}) == 15  # a fresh piece per attempt
+    # each food appears once before any repeats (a permutation per pass)
+    assert {plan[0].food, plan[3].food} == {"banana", "carrot"}
+    assert online.plan_online(tiny_config(items=5, attempts=3, seed=1)) != plan
+
+
+def test_success_tables(tmp_path, table_file):
+    t = load_success_table(table_file)
+    assert t.best("carrot") == 1 and t.best("banana") == 0
+    assert t.validation_foods() == ("banana", "carrot")
+    assert OracleExpert(t).answer(_query("carrot")) == 1
+    with pytest.raises(BitesimError, match="pizza"):
+        t.row("pizza")
+    long = tmp_path / "success_rates.csv"
+    rows = [
+        {"food": f, "scene": "pooled", "action": a, "rate": r, "trials": 10}
+        for f, d in RATES.items()
+        for a, r in d.items()
+    ]
+    import pandas as pd
+
+    pd.DataFrame(rows).to_csv(long, index=False)
+    assert load_success_table(long).fingerprint() == t.fingerprint()
+    with pytest.raises(BitesimError, match="no success table"):
+        load_success_table(tmp_path / "missing")
+
+
+def test_missing_shipped_dataset_is_one_clear_error(monkeypatch, tmp_path):
+    import learning.report
+
+    monkeypatch.setattr(learning.report, "SHIPPED_DATASET", tmp_path / "data" / "dataset")
+    with pytest.raises(BitesimError, match="no success table for the oracle"):
+        load_success_table()
+
+
+def _query(food: str):
+    from learning.experts import Query
+
+    return Query(0, 1, 0, 0, 1, food, "isolated", None, np.zeros((144, 144, 3), np.uint8))
+
+
+def test_parse_answer_and_preview():
+    assert parse_answer("3") == 3 and parse_answer(" ta-90 ") == 5 and parse_answer("VS-0") == 0
+    assert parse_answer("skip") is None and parse_answer("S") is None
+    for bad in ("6", "-1", "TX-0", "", "2.0"):
+        assert parse_answer(bad) == "invalid"
+    rgb = np.random.default_rng(0).integers(0, 255, (144, 144, 3), dtype=np.uint8)
+    ascii_lines = terminal_preview(rgb, width=20, color=False)
+    assert len(ascii_lines) == 10 and all(len(line) == 20 for line in ascii_lines)
+    assert len(terminal_preview(rgb, width=20, color=True)) == 10
+
+
+def test_pixel_context_shape_and_depth_invariance():
+    ctx = PixelContext()
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 255, (144, 144, 3), dtype=np.uint8)
+    depth = rng.uniform(0.1, 0.2, (144, 144)).astype(np.float32)
+    x = ctx(rgb, depth, "isolated")
+    assert x.shape == (576,) and np.all(np.isfinite(x))
+    # depth is taken relative to the crop's median: a constant offset changes nothing
+    assert np.allclose(ctx(rgb, depth + 0.25, "isolated"), x, atol=1e-5)
+    depth[:10] = np.nan  # no return -> 0
+    assert np.all(np.isfinite(ctx(rgb, depth, "isolated")))
+
+
+# --------------------------------------------------------------------- with Drake
+def test_render_observation_equals_the_observed_trial():
+    from manipulation.execute import render_observation, run_observed_trial
+
+    rgb, depth = render_observation("wall", "banana", 5)
+    trial = run_observed_trial("wall", "banana", "TA-0", 5)
+    assert np.array_equal(rgb, trial.rgb)
+    assert np.array_equal(depth, trial.depth, equal_nan=True)
+
+
+def _episode(out: Path, table: SuccessTable) -> online.OnlineEpisode:
+    return online.OnlineEpisode(
+        tiny_config(), PixelContext(), OracleExpert(table), out, table=table, progress=lambda s: 0
+    )
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory, table_file):
+    out = tmp_path_factory.mktemp("whole")
+    result = _episode(out, load_success_table(table_file)).run()
+    return out, result
+
+
+def _strip(steps):
+    return [{k: v for k, v in s.items() if k != "wall"} for s in steps]
+
+
+def test_uninterrupted_episode(uninterrupted):
+    out, result = uninterrupted
+    assert result.finished and len(result.steps) == 4
+    assert result.steps[0]["queried"]  # LinUCB-QG with an empty model asks at first
+    assert result.steps[0]["action"] == result.steps[0]["oracle"]
+    m = result.summary
+    assert m["r_task"] == np.mean([s["success"] for s in result.steps])
+    costs = [s["cost"] for s in result.steps]
+    assert m["r_cl_total"] == -sum(costs) and m["M_wt"] == 0.7 * m["r_task"] + 0.3 * -sum(costs)
+    assert {p.name for p in result.files} == {"steps.csv", "summary.json"}
+    assert sorted(p.name for p in (out / "observations").iterdir())[0] == "step_000.png"
+    assert set(result.steps[0]["wall"]) == set(online.STAGES)
+
+
+def test_resume_after_sigkill_is_bit_identical(tmp_path, uninterrupted, table_file):
+    """Kill the CLI during step 3, resume: same log, metrics and policy state."""
+    pexpect = pytest.importorskip("pexpect")
+    whole_out, whole = uninterrupted
+    out = tmp_path / "killed"
+    args = [
+        "-m", "learning.cli", "online", "--out", str(out), "--success-table", str(table_file),
+        "--context", "pixels", "--dataset", str(tmp_path / "none"), "--pretrain", "none",
+        "--foods", "banana", "carrot", "--scenes", "isolated", "wall", "--items", "2",
+        "--attempts", "2", "--param", "0.5",
+    ]  # fmt: skip
+    env = {**os.environ, "DRAKE_ALLOW_NETWORK": "meshcat"}
+    child = pexpect.spawn(sys.executable, args, cwd=str(ROOT), env=env, encoding="utf-8",
+                          timeout=180)  # fmt: skip
+    child.expect(r"\[  2/4\]")
+    child.kill(9)
+    child.close()
+    meta, _ = online.read_checkpoint(out / online.CHECKPOINT_FILE)
+    assert meta["t"] == 2  # the two finished steps, nothing of the third
+    resumed = _episode(out, load_success_table(table_file)).run(resume=True)
+    assert resumed.finished
+    assert _strip(resumed.steps) == _strip(whole.steps)
+    assert resumed.summary == whole.summary
+    assert np.array_equal(resumed.contexts, whole.contexts)
+    a, b = resumed.policy.state_dict(), whole.policy.state_dict()
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    assert (out / "summary.json").read_text() == (whole_out / "summary.json").read_text()
+
+
+def test_resume_refuses_another_episode(tmp_path, uninterrupted, table_file):
+    from learning.cli import main
+
+    whole_out, _ = uninterrupted
+    common = ["online", "--success-table", str(table_file), "--context", "pixels"]
+    common += ["--dataset", str(tmp_path / "none")]
+    assert main([*common, "--out", str(whole_out), "--resume", "--items", "3"]) == 2
+    assert main([*common, "--out", str(whole_out)]) == 2  # an episode is already there
+    assert main([*common, "--out", str(tmp_path / "empty"), "--resume"]) == 2
+    table = load_success_table(table_file)
+    other = online.OnlineEpisode(
+        tiny_config(), PixelContext(block=24), OracleExpert(table), whole_out, table=table
+    )
+    with pytest.raises(BitesimError, match="context"):
+        other.run(resume=True)
