@@ -12,11 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
-import secrets
 import shutil
-import socket
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -24,12 +20,6 @@ from pathlib import Path
 from machine_info import describe
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _run(out: Path, grid, workers=None, ray_address=None) -> float:
@@ -58,27 +48,12 @@ def main() -> None:
         t = _run(tmp / f"pool{workers}", grid, workers=workers)
         rows.append((f"local pool, {workers} worker(s)", t))
     if not args.no_ray:
-        ray_cli = str(Path(sys.executable).with_name("ray"))
-        port = _free_port()
-        os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
-        subprocess.run(
-            [
-                ray_cli,
-                "start",
-                "--head",
-                "--num-cpus=2",
-                f"--port={port}",
-                "--include-dashboard=false",
-                "--disable-usage-stats",
-            ],
-            check=True,
-            capture_output=True,
-        )
-        try:
-            t = _run(tmp / "ray", grid, ray_address=f"127.0.0.1:{port}")
+        from manipulation.dataset.ray_local import local_ray_cluster
+
+        with local_ray_cluster(num_cpus=2) as (address, env):
+            os.environ["RAY_AUTH_TOKEN"] = env["RAY_AUTH_TOKEN"]
+            t = _run(tmp / "ray", grid, ray_address=address)
             rows.append(("Ray tasks, local 2-CPU cluster", t))
-        finally:
-            subprocess.run([ray_cli, "stop", "--force"], capture_output=True)
     shutil.rmtree(tmp, ignore_errors=True)
     print(f"machine: {describe(('drake', 'ray'))}")
     print(

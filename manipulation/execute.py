@@ -156,20 +156,20 @@ def run_trial(
     parameters); ``X_WO_est`` replaces the perceived food pose (to study perception
     errors). Both default to what the seed gives.
     """
-    return _run(
+    record, _ = _run(
         scene,
         food,
         action,
         seed,
-        config,
-        primitive_file,
-        noise,
-        meshcat,
-        log,
-        food_instance,
-        X_WO_est,
-        camera=None,
-    )[0]
+        config=config,
+        primitive_file=primitive_file,
+        noise=noise,
+        meshcat=meshcat,
+        log=log,
+        food_instance=food_instance,
+        X_WO_est=X_WO_est,
+    )
+    return record
 
 
 @dataclass
@@ -193,20 +193,7 @@ def run_observed_trial(scene: str, food: str, action: str, seed: int, camera=Non
     """
     from manipulation.station import CameraConfig
 
-    record, observation = _run(
-        scene,
-        food,
-        action,
-        seed,
-        ExecutionConfig(),
-        None,
-        None,
-        None,
-        None,
-        None,
-        None,
-        camera=camera or CameraConfig(),
-    )
+    record, observation = _run(scene, food, action, seed, camera=camera or CameraConfig())
     return ObservedTrial(record, *observation)
 
 
@@ -243,14 +230,15 @@ def _run(
     food,
     action,
     seed,
-    config,
-    primitive_file,
-    noise,
-    meshcat,
-    log,
-    food_instance,
-    X_WO_est,
-    camera,
+    *,
+    config: ExecutionConfig = ExecutionConfig(),
+    primitive_file=None,
+    noise=None,
+    meshcat=None,
+    log=None,
+    food_instance=None,
+    X_WO_est=None,
+    camera=None,
 ):
     from manipulation.foods import get_food, sample_food
     from manipulation.planning import plan_or_failure

@@ -2,10 +2,8 @@
 
 import json
 import os
-import secrets
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -148,34 +146,14 @@ def test_killed_run_resumes_to_the_uninterrupted_dataset(uninterrupted, tmp_path
     assert (out / "trials.parquet").read_bytes() == before
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
-def local_ray_cluster(tmp_path):
-    ray_cli = shutil.which("ray", path=os.path.dirname(sys.executable))
-    if ray_cli is None:
+def local_ray_cluster():
+    if shutil.which("ray", path=os.path.dirname(sys.executable)) is None:
         pytest.skip("ray is not installed (pip install -e '.[ray]')")
-    port = _free_port()
-    # Ray >= 2.61 authenticates every cluster with a token: a private one for this test.
-    env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
-    start = [
-        ray_cli,
-        "start",
-        "--head",
-        "--num-cpus=2",
-        f"--port={port}",
-        "--include-dashboard=false",
-        "--disable-usage-stats",
-    ]
-    subprocess.run(start, env=env, check=True, capture_output=True, timeout=120)
-    try:
-        yield f"127.0.0.1:{port}", env
-    finally:
-        subprocess.run([ray_cli, "stop", "--force"], env=env, capture_output=True, timeout=120)
+    from manipulation.dataset.ray_local import local_ray_cluster
+
+    with local_ray_cluster(num_cpus=2) as (address, env):
+        yield address, env
 
 
 def test_ray_backend_gives_the_same_dataset(uninterrupted, local_ray_cluster, tmp_path):
