@@ -50,7 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="FOOD",
         help="foods to train on, or 'all' (default: D_p, the foods whose best pitch is TA/TV)",
     )
-    p.add_argument("--epochs", type=int, default=None, help="training epochs (default 12)")
+    p.add_argument("--epochs", type=int, default=None, help="training epochs (default 8)")
     p.add_argument("--dim", type=int, default=None, help="context dimension d (default 2048)")
     p.add_argument("--seed", type=int, default=None, help="training seed (default 0)")
     p.add_argument("--rgb-only", action="store_true", default=None, help="ignore the depth")

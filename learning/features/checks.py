@@ -11,7 +11,7 @@ from learning.features.training import Inputs
 from manipulation.primitives import ACTIONS
 
 N_ACTIONS = len(ACTIONS)
-RIDGE_LAMBDAS = np.logspace(-4, 2, 13)  # relative to the mean squared singular value
+RIDGE_LAMBDAS = np.logspace(-4, 3, 15)  # relative to the mean squared singular value
 RIDGE_FOLDS = 5
 
 
@@ -48,14 +48,16 @@ def r2_score(y, pred) -> float:
 
 
 class Ridge:
-    """Ridge regression with an unpenalised intercept on standardised features, solved by
-    SVD; ``lam`` is relative to the mean squared singular value of the training matrix."""
+    """Ridge regression with an unpenalised intercept, solved by SVD; ``lam`` is relative to
+    the mean squared singular value of the (centred) training matrix, so it is scale-free.
+    The features are only centred by default, as a bandit sees them (one lambda for every
+    direction, like LinUCB's ridge); ``standardize`` scales each column to unit variance."""
 
-    def __init__(self, X: np.ndarray, y: np.ndarray):
+    def __init__(self, X: np.ndarray, y: np.ndarray, standardize: bool = False):
         X, y = np.asarray(X, np.float64), np.asarray(y, np.float64)
         self.mean = X.mean(axis=0)
         std = X.std(axis=0)
-        self.scale = np.where(std > 1e-12, std, 1.0)
+        self.scale = np.where(std > 1e-12, std, 1.0) if standardize else np.ones_like(std)
         self.y_mean = y.mean()
         Z = (X - self.mean) / self.scale
         U, s, Vt = np.linalg.svd(Z, full_matrices=False)
@@ -71,7 +73,8 @@ class Ridge:
         return Z @ self.coef(lam) + self.y_mean
 
 
-def choose_lambda(X, y, lambdas=RIDGE_LAMBDAS, folds: int = RIDGE_FOLDS, seed: int = 0) -> float:
+def choose_lambda(X, y, lambdas=RIDGE_LAMBDAS, folds: int = RIDGE_FOLDS, seed: int = 0,
+                  standardize: bool = False) -> float:  # fmt: skip
     """The lambda with the least K-fold squared error on (X, y) (folds from a seeded
     permutation, so deterministic)."""
     n = len(y)
@@ -82,13 +85,14 @@ def choose_lambda(X, y, lambdas=RIDGE_LAMBDAS, folds: int = RIDGE_FOLDS, seed: i
     err = np.zeros(len(lambdas))
     for k in range(folds):
         tr, te = fold != k, fold == k
-        model = Ridge(X[tr], y[tr])
+        model = Ridge(X[tr], y[tr], standardize)
         for j, lam in enumerate(lambdas):
             err[j] += np.sum((model.predict(X[te], lam) - y[te]) ** 2)
     return float(lambdas[int(np.argmin(err))])
 
 
-def ridge_realisability(X_train, a_train, y_train, X_eval, a_eval, y_eval) -> dict:
+def ridge_realisability(X_train, a_train, y_train, X_eval, a_eval, y_eval,
+                        standardize: bool = False) -> dict:  # fmt: skip
     """Per action: ridge of success on the features, fit on the training rows of that action
     (lambda by 5-fold CV), scored (R^2) on the evaluation rows of that action. Also the
     pooled R^2 over all evaluation rows (each predicted by its own action's regression) and
@@ -104,8 +108,8 @@ def ridge_realisability(X_train, a_train, y_train, X_eval, a_eval, y_eval) -> di
             per_action.append(float("nan"))
             lambdas.append(float("nan"))
             continue
-        lam = choose_lambda(X_train[tr], y_train[tr])
-        pred[ev] = Ridge(X_train[tr], y_train[tr]).predict(X_eval[ev], lam)
+        lam = choose_lambda(X_train[tr], y_train[tr], standardize=standardize)
+        pred[ev] = Ridge(X_train[tr], y_train[tr], standardize).predict(X_eval[ev], lam)
         per_action.append(r2_score(y_eval[ev], pred[ev]))
         lambdas.append(lam)
     ok = np.isfinite(pred)

@@ -36,7 +36,7 @@ class FeatureConfig:
     image_size: int = 144  # crop side in pixels, a multiple of 16 (trunk output side /16)
     channels: tuple[int, ...] = (16, 32, 64, 256)  # trunk: one stride-2 conv per entry
     n_scenes: int = N_SCENES
-    epochs: int = 12
+    epochs: int = 8
     batch_size: int = 64
     lr: float = 1e-3  # Adam, cosine-annealed to 0 over the epochs
     weight_decay: float = 0.0
