@@ -95,9 +95,15 @@ class PixelContext:
 
 
 class NetworkContext:
-    """The trained network's contexts (weights file + its ``.json`` metadata beside)."""
+    """The trained network's contexts (weights file + its ``.json`` metadata beside).
 
-    def __init__(self, weights: str | Path, threads: int | None = None):
+    ``scene_index`` maps scene names to the network's scene input, as in the trial table the
+    network was trained on (its ``scene_index`` column; :func:`scene_index_of`); the default
+    is the order ``manipulation.dataset`` writes (``scene_names()``)."""
+
+    def __init__(
+        self, weights: str | Path, threads: int | None = None, scene_index: dict | None = None
+    ):
         from learning.features.extract import load_weights
 
         self.weights = Path(weights)
@@ -107,20 +113,23 @@ class NetworkContext:
         self.dim = self.config.dim
         self.image_size = self.config.image_size
         self.name = f"network {self.weights} (d={self.dim})"
+        if scene_index is None:
+            from manipulation.scene_spec import scene_names
+
+            scene_index = {s: i for i, s in enumerate(scene_names())}
+        self.scene_index = {str(k): int(v) for k, v in scene_index.items()}
         self._sha = hashlib.sha256(self.weights.read_bytes()).hexdigest()[:16]
 
     def fingerprint(self) -> str:
-        return f"network/{self._sha}"
+        scenes = ",".join(f"{k}={v}" for k, v in sorted(self.scene_index.items()))
+        return f"network/{self._sha}/{scenes}"
 
     def _scene_indices(self, scenes) -> np.ndarray:
-        from manipulation.scene_spec import scene_names
-
-        names = scene_names()  # the dataset's scene_index (manipulation.dataset.store)
         out = []
         for s in scenes:
-            if s not in names:
-                raise ConfigError("scene", s, names)
-            out.append(names.index(s))
+            if s not in self.scene_index:
+                raise ConfigError("scene", s, sorted(self.scene_index))
+            out.append(self.scene_index[s])
         return np.array(out, dtype=np.int64)
 
     def batch(self, rgb: np.ndarray, depth: np.ndarray, scenes) -> np.ndarray:
@@ -146,7 +155,19 @@ class NetworkContext:
         return self.batch(np.asarray(rgb)[None], np.asarray(depth)[None], [scene])[0]
 
 
-def context_function(kind: str, weights: str | Path | None = None) -> ContextFn:
+def scene_index_of(trials) -> dict[str, int] | None:
+    """scene -> scene_index of a trial table (None without that column or if ambiguous)."""
+    if "scene_index" not in trials.columns:
+        return None
+    pairs = trials[["scene", "scene_index"]].drop_duplicates()
+    if pairs["scene"].duplicated().any():
+        return None
+    return {str(s): int(i) for s, i in zip(pairs["scene"], pairs["scene_index"], strict=True)}
+
+
+def context_function(
+    kind: str, weights: str | Path | None = None, scene_index: dict | None = None
+) -> ContextFn:
     """``"network"`` (needs ``weights``) or ``"pixels"``."""
     if kind == "pixels":
         return PixelContext()
@@ -156,5 +177,5 @@ def context_function(kind: str, weights: str | Path | None = None) -> ContextFn:
                 f"no trained network at {weights} (make it with `bitesim features`, or use "
                 "--context pixels)"
             )
-        return NetworkContext(weights)
+        return NetworkContext(weights, scene_index=scene_index)
     raise ConfigError("--context", kind, ("network", "pixels"))

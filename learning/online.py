@@ -657,9 +657,9 @@ class OnlineEpisode:
         else:
             chosen = "robot " + entry["action"]
         outcome = "success" if entry["success"] else f"failure ({entry['reason']})"
+        item = f"item {entry['item'] + 1} {entry['food']}/{entry['scene']} #{entry['attempt'] + 1}:"
         return (
-            f"[{entry['t'] + 1:>3}/{cfg.n_steps}] item {entry['item'] + 1} "
-            f"{entry['food']}/{entry['scene']} #{entry['attempt'] + 1}: {chosen:24s} "
+            f"[{entry['t'] + 1:>3}/{cfg.n_steps}] {item:34s} {chosen:24s} "
             f"{outcome:22s} v_t {entry['v']:.4f}  r_task {r_task:.3f}  r_CL {r_cl:.4f}  "
             f"M_wt {m_wt:.4f}  ({sum(entry['wall'].values()):.1f} s)"
         )

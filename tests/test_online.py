@@ -250,3 +250,61 @@ def test_resume_refuses_another_episode(tmp_path, uninterrupted, table_file):
     )
     with pytest.raises(BitesimError, match="context"):
         other.run(resume=True)
+
+
+def test_network_contexts_match_the_features_pipeline_and_drive_an_episode(tmp_path, capsys):
+    """A tiny network trained by `learning.features` on a synthetic 144-px dataset: the
+    online context function reproduces the pipeline's contexts, and `bitesim online
+    --context network` pretrains on them and runs a (one-step) episode."""
+    from learning.cli import main
+    from learning.contexts import NetworkContext, scene_index_of
+    from learning.features.network import FeatureConfig
+    from learning.features.pipeline import compute_features, write_outputs
+    from learning.features.synthetic import write_synthetic_dataset
+    from manipulation.dataset import load_dataset
+
+    root = write_synthetic_dataset(tmp_path / "ds", n_foods=2, trials=2, image_size=144)
+    config = FeatureConfig(
+        dim=32, channels=(4, 8, 8, 16), epochs=1, batch_size=16, image_size=144, threads=1
+    )
+    run = compute_features(root, config, train_foods=["all"])
+    bandit = tmp_path / "bandit"
+    write_outputs(run, bandit)
+    data = load_dataset(root)
+    ctx = NetworkContext(bandit / "spanet.pt", scene_index=scene_index_of(data.trials))
+    rgb, depth = data.observations()
+    mine = ctx.batch(rgb, depth, list(data.trials["scene"]))
+    assert mine.shape == (len(data.trials), 32)
+    assert np.allclose(mine, np.load(bandit / "contexts.npy"), atol=1e-5)
+    assert np.allclose(ctx(rgb[3], depth[3], data.trials["scene"][3]), mine[3], atol=1e-5)
+
+    foods = sorted(set(data.trials["food"]))
+    args = [
+        "online", "--out", str(tmp_path / "ep"), "--success-table", str(root), "--context",
+        "network", "--weights", str(bandit / "spanet.pt"), "--bandit-trials",
+        str(bandit / "trials.parquet"), "--bandit-contexts", str(bandit / "contexts.npy"),
+        "--pretrain", "none", "--foods", foods[0], "--scenes", "isolated", "--items", "1",
+        "--attempts", "1",
+    ]  # fmt: skip
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "contexts: network" in out and "d=32" in out and "[  1/1]" in out
+    assert "pretraining data:" in out and "M_wt" in out
+
+
+def test_replay_dir_writes_a_meshcat_replay_and_changes_nothing(
+    tmp_path, uninterrupted, table_file
+):
+    _, whole = uninterrupted
+    table = load_success_table(table_file)
+    ep = online.OnlineEpisode(
+        tiny_config(), PixelContext(), OracleExpert(table), tmp_path / "ep", table=table,
+        replay_dir=tmp_path / "replays", progress=lambda s: 0,
+    )  # fmt: skip
+    result = ep.run(max_steps=1)
+    assert not result.finished and result.summary == {}
+    assert _strip(result.steps) == _strip(whole.steps[:1])
+    (html,) = (tmp_path / "replays").iterdir()
+    s = whole.steps[0]
+    assert html.name == f"step_000_{s['food']}_{s['action']}.html"
+    assert "meshcat" in html.read_text()[:100000].lower()

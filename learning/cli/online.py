@@ -120,7 +120,19 @@ def load_context(args, stored: str | None = None):
             kind = "pixels" if stored.startswith("pixels") else "network"
         else:
             kind = "network" if weights.is_file() else "pixels"
-    return context_function(kind, weights if kind == "network" else None)
+    if kind == "pixels":
+        return context_function(kind)
+    # The network's scene input: as in the trial table its contexts belong to.
+    scene_index = None
+    trials = shipped(args.bandit_trials or SHIPPED_TRIALS)
+    if trials.is_file():
+        import pandas as pd
+
+        from learning.contexts import scene_index_of
+
+        read = pd.read_parquet if trials.suffix == ".parquet" else pd.read_csv
+        scene_index = scene_index_of(read(trials))
+    return context_function(kind, weights, scene_index)
 
 
 def load_pretraining(args, context):
@@ -131,7 +143,7 @@ def load_pretraining(args, context):
     if isinstance(context, PixelContext):
         root = shipped(args.dataset or SHIPPED_DATASET_DIR)
         if not (root / "manifest.json").is_file():
-            return None, f"no pretraining data: {root} is missing"
+            return None, f"no pretraining data: no dataset at {root}"
         from manipulation.dataset import load_dataset
 
         pre = pretraining_from_dataset(load_dataset(root), context)

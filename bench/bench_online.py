@@ -1,0 +1,129 @@
+"""Benchmark of the online loop (``bitesim online``): steps per minute and where the time
+goes per step (render, features, decide, expert, plan, simulate, checkpoint), and
+optionally the wall time of ``bitesim demo``.
+
+Each step is a real Drake trial: render the observation (a station with the camera), the
+context function, the policy's decide + update, the oracle, a second station build + plan
+(``plan`` = build + plan of ``run_trial``), the simulation, the atomic checkpoint.
+
+    .venv/bin/python bench/bench_online.py [--items 3] [--attempts 4] [--context auto]
+                                           [--demo]   (prints a Markdown snippet)
+
+The oracle's table is the shipped dataset's if it exists, else a flat placeholder table
+(the oracle's answers do not change the cost of a step).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from machine_info import describe
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+os.environ.setdefault("DRAKE_ALLOW_NETWORK", "meshcat")
+
+
+def episode(args, tmp: Path):
+    from learning import online
+    from learning.cli.online import load_context, load_pretraining
+    from learning.experts import OracleExpert, load_success_table
+    from manipulation.errors import BitesimError
+    from manipulation.foods import food_names
+    from manipulation.primitives import ACTIONS
+
+    ns = argparse.Namespace(
+        context=args.context, weights=None, bandit_trials=None, bandit_contexts=None,
+        dataset=None,
+    )  # fmt: skip
+    try:
+        table = load_success_table()
+        table_note = table.source
+    except BitesimError:
+        flat = tmp / "flat.json"
+        flat.write_text(json.dumps({f: dict.fromkeys(ACTIONS, 0.5) for f in food_names()}))
+        table, table_note = load_success_table(flat), "flat placeholder (no shipped dataset)"
+    context = load_context(ns)
+    pretraining, pre_note = load_pretraining(ns, context)
+    foods = table.validation_foods() or table.foods
+    config = online.OnlineConfig(
+        foods=tuple(f for f in foods if f in food_names()),
+        items=args.items,
+        attempts=args.attempts,
+        seed=args.seed,
+        pretrain="TA_or_TV" if pretraining is not None else "none",
+    )
+    ep = online.OnlineEpisode(
+        config, context, OracleExpert(table), tmp / "ep", table=table,
+        pretraining=pretraining, progress=lambda line: print(line, file=sys.stderr),
+    )  # fmt: skip
+    t0 = time.perf_counter()
+    ep.start()
+    t_setup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    while not ep.finished:
+        ep.progress(ep.progress_line(ep.step()))
+    wall = time.perf_counter() - t0
+    return ep, wall, t_setup, context.name, pre_note, table_note
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--items", type=int, default=3)
+    ap.add_argument("--attempts", type=int, default=4)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--context", choices=("auto", "network", "pixels"), default="auto")
+    ap.add_argument("--demo", action="store_true", help="also time `bitesim demo`")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        ep, wall, setup, ctx, pre, table = episode(args, Path(tmp))
+        demo_s = None
+        if args.demo:
+            t0 = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-m", "learning.cli", "demo", "--out", str(Path(tmp) / "demo")],
+                cwd=ROOT,
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
+            demo_s = time.perf_counter() - t0
+    from learning.online import STAGES
+
+    steps = ep.steps
+    n = len(steps)
+    print(f"## Online loop (`bitesim online`)\n\nMachine: {describe(('drake', 'torch'))}.\n")
+    print(
+        f"Episode: {ep.config.describe()}; contexts: {ctx}; {pre}; oracle table: {table}. "
+        f"Setup (policy build + pretraining) {setup:.2f} s.\n"
+    )
+    print(f"**{n} steps in {wall:.1f} s: {60 * n / wall:.1f} steps per minute** "
+          f"({wall / n:.2f} s per step).\n")  # fmt: skip
+    print("| stage | median s / step | mean s / step | share |\n|---|---|---|---|")
+    total = sum(sum(s["wall"].values()) for s in steps)
+    for k in STAGES:
+        vals = [s["wall"].get(k, 0.0) for s in steps]
+        share = sum(vals) / total if total else 0.0
+        print(
+            f"| {k} | {statistics.median(vals):.4f} | {statistics.mean(vals):.4f} | {share:.1%} |"
+        )
+    other = wall - total
+    print(f"| other (progress, logging) | | {other / n:.4f} | {other / wall:.1%} of wall |")
+    print(
+        "\nrender = a station with the wrist camera + one RGB-D render; plan = run_trial's "
+        "station build + planning; simulate = the Drake simulation of entry, dwell, lift and "
+        "hold; decide = the policy's decide + update; checkpoint = the atomic .npz write."
+    )
+    if demo_s is not None:
+        print(f"\n`bitesim demo` (no arguments) wall time: **{demo_s:.0f} s**.")
+
+
+if __name__ == "__main__":
+    main()
