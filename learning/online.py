@@ -58,6 +58,7 @@ import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -253,17 +254,21 @@ class Pretraining:
     data: BanditDataset
     source: str = ""
 
-    @property
+    @cached_property
     def scale(self) -> float:
         """The replay's global scale: the median row norm of the dataset's contexts."""
         return float(np.median(np.linalg.norm(np.asarray(self.data.contexts), axis=1)))
 
-    def fingerprint(self) -> str:
+    @cached_property
+    def _fingerprint(self) -> str:
         h = hashlib.sha256()
         for arr in (self.data.contexts, self.data.food, self.data.action, self.data.success):
             h.update(np.ascontiguousarray(arr).tobytes())
         h.update(json.dumps(list(self.data.food_names)).encode())
         return h.hexdigest()[:16]
+
+    def fingerprint(self) -> str:
+        return self._fingerprint
 
 
 def pretraining_from_dataset(dataset, context: ContextFn, source: str = "") -> Pretraining:
@@ -659,7 +664,7 @@ class OnlineEpisode:
         outcome = "success" if entry["success"] else f"failure ({entry['reason']})"
         item = f"item {entry['item'] + 1} {entry['food']}/{entry['scene']} #{entry['attempt'] + 1}:"
         return (
-            f"[{entry['t'] + 1:>3}/{cfg.n_steps}] {item:34s} {chosen:24s} "
+            f"[{entry['t'] + 1:>3}/{cfg.n_steps}] {item:34s} {chosen:27s} "
             f"{outcome:22s} v_t {entry['v']:.4f}  r_task {r_task:.3f}  r_CL {r_cl:.4f}  "
             f"M_wt {m_wt:.4f}  ({sum(entry['wall'].values()):.1f} s)"
         )
