@@ -71,7 +71,11 @@ def run_trials(
                 yield report(record)
             return
         context = mp.get_context("forkserver" if sys.platform != "win32" else "spawn")
-        with context.Pool(workers, initializer=_init_worker) as pool:
+        from manipulation.dataset.generate import TRIALS_PER_WORKER
+
+        with context.Pool(
+            workers, initializer=_init_worker, maxtasksperchild=TRIALS_PER_WORKER
+        ) as pool:
             for record in pool.imap(_run, specs, chunksize=1):
                 yield report(record)
     finally:

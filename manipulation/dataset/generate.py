@@ -2,9 +2,9 @@
 finishes, consolidate at the end.
 
 Backends: a local process pool (default; every core, workers kept warm: each imports
-Drake once and runs trial after trial) or Ray tasks on an existing cluster (``ray_address``;
-a task whose worker dies is retried). Both run the same function on the same seeds, so
-they give the same dataset.
+Drake once and runs up to TRIALS_PER_WORKER trials before it is replaced) or Ray tasks
+on an existing cluster (``ray_address``; a task whose worker dies is retried). Both run
+the same function on the same seeds, so they give the same dataset.
 """
 
 from __future__ import annotations
@@ -25,6 +25,11 @@ from manipulation.dataset.store import (
 from manipulation.errors import BitesimError
 
 RAY_MAX_RETRIES = 3
+# Each trial leaves ~5 MB (~15 MB with the camera) in its worker that the garbage collector
+# cannot reach (reference cycles through Drake's C++ diagram objects), so a worker is
+# replaced after this many trials: <= 1.5 GB per worker, at ~1% of the time for the
+# restart (Drake import and the first render).
+TRIALS_PER_WORKER = 100
 
 
 @dataclass(frozen=True)
@@ -56,7 +61,9 @@ def _pool_results(keys: list[TrialKey], workers: int):
         yield from map(run_key, keys)
         return
     context = mp.get_context("forkserver" if sys.platform != "win32" else "spawn")
-    with context.Pool(workers, initializer=_init_worker) as pool:
+    with context.Pool(
+        workers, initializer=_init_worker, maxtasksperchild=TRIALS_PER_WORKER
+    ) as pool:
         yield from pool.imap_unordered(run_key, keys, chunksize=1)
 
 
@@ -70,7 +77,12 @@ def _ray_results(keys: list[TrialKey], address: str):
     except (ConnectionError, RuntimeError, ValueError) as err:
         raise BitesimError(f"--ray {address}: cannot connect to a Ray cluster ({err})") from err
 
-    @ray.remote(max_retries=RAY_MAX_RETRIES, retry_exceptions=False, num_cpus=1)
+    @ray.remote(
+        max_retries=RAY_MAX_RETRIES,
+        retry_exceptions=False,
+        num_cpus=1,
+        max_calls=TRIALS_PER_WORKER,
+    )
     def ray_run_key(key):
         _init_worker()
         return run_key(key)
