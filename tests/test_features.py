@@ -21,7 +21,13 @@ from learning.features.pipeline import (
     resolve_train_foods,
 )
 from learning.features.synthetic import write_synthetic_dataset
-from learning.features.training import Inputs, holdout_mask, masked_loss, train_network
+from learning.features.training import (
+    Inputs,
+    holdout_mask,
+    masked_loss,
+    shift_batch,
+    train_network,
+)
 from manipulation.dataset import load_dataset
 from manipulation.errors import BitesimError, ConfigError
 
@@ -107,6 +113,15 @@ def test_masked_loss_trains_only_the_taken_action():
     assert torch.count_nonzero(w[others]) == 0 and torch.count_nonzero(b[others]) == 0
 
 
+def test_shift_batch():
+    x = torch.arange(2 * 1 * 6 * 6, dtype=torch.float32).reshape(2, 1, 6, 6)
+    gen = torch.Generator().manual_seed(0)
+    assert shift_batch(x, 0, gen) is x
+    y = shift_batch(x, 2, gen)
+    assert y.shape == x.shape
+    assert torch.equal(y, shift_batch(x, 2, torch.Generator().manual_seed(0)))
+
+
 def test_masked_loss_clips_targets():
     probs = torch.tensor([[0.99, 0.5], [0.01, 0.5]])
     loss = masked_loss(probs, torch.tensor([0, 0]), torch.tensor([1.0, 0.0]), (0.01, 0.99))
@@ -123,7 +138,8 @@ def test_default_train_foods_are_d_p(dataset_dir):
 
 
 def test_training_is_deterministic(dataset_dir):
-    config = FeatureConfig(**{**TINY, "epochs": 2})
+    # dropout and shifts on, so their random draws are covered too
+    config = FeatureConfig(**{**TINY, "epochs": 2, "dropout": 0.2, "shift_px": 2})
     data = load_inputs(load_dataset(dataset_dir), config)
     rows = np.arange(0, len(data), 3)
     a = train_network(data.subset(rows), config)
@@ -132,7 +148,7 @@ def test_training_is_deterministic(dataset_dir):
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
     assert [r["loss"] for r in a.curve] == [r["loss"] for r in b.curve]
     assert np.array_equal(extract(a.model, data)[0], extract(b.model, data)[0])
-    c = train_network(data.subset(rows), FeatureConfig(**{**TINY, "epochs": 2, "seed": 1}))
+    c = train_network(data.subset(rows), FeatureConfig(**{**config.to_dict(), "seed": 1}))
     assert not torch.equal(c.model.head.weight, a.model.head.weight)
 
 

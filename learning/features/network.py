@@ -43,6 +43,8 @@ class FeatureConfig:
     clip: tuple[float, float] = (0.01, 0.99)  # target clipping, as the original's labels
     depth_scale_m: float = 0.05  # depth channel: (depth - crop median) / scale, NaN -> 0
     depth_clip: float = 4.0  # ... then clipped to +-depth_clip
+    dropout: float = 0.0  # before each fully connected layer of width d (training only)
+    shift_px: int = 0  # training augmentation: random translation by up to this many pixels
     holdout_fraction: float = 0.2  # per-trial hash split of the training foods' trials
     holdout_seed: int = 0
     seed: int = 0  # weights initialisation and data order
@@ -62,6 +64,8 @@ class FeatureConfig:
             ("n_scenes", self.n_scenes >= 1, "a positive integer"),
             ("lr", self.lr > 0, "a positive number"),
             ("weight_decay", self.weight_decay >= 0, "a number >= 0"),
+            ("dropout", 0 <= self.dropout < 1, "a number in [0, 1)"),
+            ("shift_px", 0 <= self.shift_px < self.image_size // 2, "0 <= n < image_size / 2"),
             ("clip", len(self.clip) == 2 and 0 <= self.clip[0] < self.clip[1] <= 1,
              "(low, high) with 0 <= low < high <= 1"),
             ("depth_scale_m", self.depth_scale_m > 0, "a positive number"),
@@ -150,9 +154,11 @@ class SPANet(nn.Module):
         self.trunk = nn.Sequential(*layers)
         flat = c_in * config.trunk_side**2 + config.n_scenes
         self.fc = nn.Sequential(
+            nn.Dropout(config.dropout),
             nn.Linear(flat, config.dim, bias=False),
             nn.BatchNorm1d(config.dim),
             nn.ReLU(inplace=True),
+            nn.Dropout(config.dropout),
             nn.Linear(config.dim, config.dim, bias=False),
             nn.BatchNorm1d(config.dim),
             nn.ReLU(inplace=True),

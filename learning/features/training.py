@@ -132,7 +132,8 @@ def train_network(
             total, seen = 0.0, 0
             for b in range(steps_per_epoch):
                 rows = perm[b * config.batch_size : (b + 1) * config.batch_size]
-                probs = model(train.images(rows), train.scene[rows])
+                images = shift_batch(train.images(rows), config.shift_px, order_rng)
+                probs = model(images, train.scene[rows])
                 loss = masked_loss(probs, train.action[rows], train.success[rows], config.clip)
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
@@ -150,6 +151,19 @@ def train_network(
         seconds = time.perf_counter() - t_start
     model.eval()
     return TrainResult(model=model, curve=curve, seconds=seconds)
+
+
+def shift_batch(x: torch.Tensor, max_shift: int, generator: torch.Generator) -> torch.Tensor:
+    """Each image translated by a random (dy, dx) in [-max_shift, max_shift]^2, the border
+    replicated (the crop is centred on the food only up to the perception error anyway)."""
+    if max_shift == 0:
+        return x
+    B, _, H, W = x.shape
+    m = max_shift
+    padded = nn.functional.pad(x, (m, m, m, m), mode="replicate")
+    offsets = torch.randint(0, 2 * m + 1, (B, 2), generator=generator).tolist()
+    return torch.stack([padded[i, :, dy : dy + H, dx : dx + W] for i, (dy, dx) in
+                        enumerate(offsets)])  # fmt: skip
 
 
 def _n_batches(n: int, batch_size: int) -> int:
