@@ -7,7 +7,14 @@ context function, the policy's decide + update, the oracle, a second station bui
 (``plan`` = build + plan of ``run_trial``), the simulation, the atomic checkpoint.
 
     .venv/bin/python bench/bench_online.py [--items 3] [--attempts 4] [--context auto]
-                                           [--demo]   (prints a Markdown snippet)
+                                           [--cpu] [--demo]   (prints a Markdown snippet)
+
+``--cpu`` (for a machine busy with other work): every stage time is process CPU time
+instead of wall time (``time.perf_counter`` is replaced by ``time.process_time`` in this
+process, so also inside ``run_trial``'s own stage timers); the steps-per-minute line then
+gives both the wall rate and the CPU rate, which is what an idle core would do for
+single-threaded stages (torch's context extraction may use 2 threads: its CPU time can
+exceed its wall time).
 
 The oracle's table is the shipped dataset's if it exists, else a flat placeholder table
 (the oracle's answers do not change the cost of a step).
@@ -65,14 +72,14 @@ def episode(args, tmp: Path):
         config, context, OracleExpert(table), tmp / "ep", table=table,
         pretraining=pretraining, progress=lambda line: print(line, file=sys.stderr),
     )  # fmt: skip
-    t0 = time.perf_counter()
+    t0 = time.monotonic()
     ep.start()
-    t_setup = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t_setup = time.monotonic() - t0
+    t0, c0 = time.monotonic(), time.process_time()
     while not ep.finished:
         ep.progress(ep.progress_line(ep.step()))
-    wall = time.perf_counter() - t0
-    return ep, wall, t_setup, context.name, pre_note, table_note
+    wall, cpu = time.monotonic() - t0, time.process_time() - c0
+    return ep, wall, cpu, t_setup, context.name, pre_note, table_note
 
 
 def main() -> None:
@@ -82,19 +89,22 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--context", choices=("auto", "network", "pixels"), default="auto")
     ap.add_argument("--demo", action="store_true", help="also time `bitesim demo`")
+    ap.add_argument("--cpu", action="store_true", help="stage times as process CPU time")
     args = ap.parse_args()
+    if args.cpu:
+        time.perf_counter = time.process_time  # every stage timer of this process
     with tempfile.TemporaryDirectory() as tmp:
-        ep, wall, setup, ctx, pre, table = episode(args, Path(tmp))
+        ep, wall, cpu, setup, ctx, pre, table = episode(args, Path(tmp))
         demo_s = None
         if args.demo:
-            t0 = time.perf_counter()
+            t0 = time.monotonic()
             subprocess.run(
                 [sys.executable, "-m", "learning.cli", "demo", "--out", str(Path(tmp) / "demo")],
                 cwd=ROOT,
                 check=True,
                 stdout=subprocess.DEVNULL,
             )
-            demo_s = time.perf_counter() - t0
+            demo_s = time.monotonic() - t0
     from learning.online import STAGES
 
     steps = ep.steps
@@ -104,9 +114,11 @@ def main() -> None:
         f"Episode: {ep.config.describe()}; contexts: {ctx}; {pre}; oracle table: {table}. "
         f"Setup (policy build + pretraining) {setup:.2f} s.\n"
     )
-    print(f"**{n} steps in {wall:.1f} s: {60 * n / wall:.1f} steps per minute** "
-          f"({wall / n:.2f} s per step).\n")  # fmt: skip
-    print("| stage | median s / step | mean s / step | share |\n|---|---|---|---|")
+    print(f"**{n} steps in {wall:.1f} s wall: {60 * n / wall:.1f} steps per minute** "
+          f"({wall / n:.2f} s per step); process CPU {cpu:.1f} s: "
+          f"{60 * n / cpu:.1f} steps per CPU minute ({cpu / n:.2f} CPU s per step).\n")  # fmt: skip
+    unit = "CPU s" if args.cpu else "s"
+    print(f"| stage | median {unit} / step | mean {unit} / step | share |\n|---|---|---|---|")
     total = sum(sum(s["wall"].values()) for s in steps)
     for k in STAGES:
         vals = [s["wall"].get(k, 0.0) for s in steps]
@@ -114,8 +126,9 @@ def main() -> None:
         print(
             f"| {k} | {statistics.median(vals):.4f} | {statistics.mean(vals):.4f} | {share:.1%} |"
         )
-    other = wall - total
-    print(f"| other (progress, logging) | | {other / n:.4f} | {other / wall:.1%} of wall |")
+    if not args.cpu:
+        other = wall - total
+        print(f"| other (progress, logging) | | {other / n:.4f} | {other / wall:.1%} of wall |")
     print(
         "\nrender = a station with the wrist camera + one RGB-D render; plan = run_trial's "
         "station build + planning; simulate = the Drake simulation of entry, dwell, lift and "
