@@ -66,7 +66,10 @@ def default_train_foods(table) -> tuple[str, ...]:
     except BitesimError as err:
         raise BitesimError(f"{err}; choose the training foods with --train-foods") from err
     if not pretrain:
-        raise BitesimError("no food has TA or TV as its best pitch; choose with --train-foods")
+        raise BitesimError(
+            "no food has TA or TV as its best pitch (ties go to VS); choose the training "
+            "foods with --train-foods"
+        )
     return tuple(data.food_names[f] for f in pretrain)
 
 
