@@ -24,7 +24,7 @@ from manipulation.errors import BitesimError, ConfigError
 from manipulation.primitives import ACTIONS
 
 N_ACTIONS = len(ACTIONS)
-N_SCENES = 3  # isolated 0, wall 1, lettuce 2 (the dataset's scene_index)
+N_SCENES = 3  # one-hot of the trial table's scene_index (position in scene_names())
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import numpy as np
 from manipulation.foods import food_names
 from manipulation.primitives import ACTIONS
 
-SCENES = ("isolated", "wall", "lettuce")
+SCENES = ("isolated", "lettuce", "wall")  # scene_index order, as scene_names()
 TEXTURES = 4
 
 
