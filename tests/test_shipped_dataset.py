@@ -67,7 +67,8 @@ def test_shipped_trials_resimulate_to_identical_records(shipped, scene, food, ac
         "X_WO_est",
         "events",
     ):
-        assert fresh[key] == kept[key], key
+        stored_value = kept[key].tolist() if isinstance(kept[key], np.ndarray) else kept[key]
+        assert fresh[key] == stored_value, key
     rgb, depth = shipped.observations([int(np.flatnonzero(table.trial_id == row.trial_id)[0])])
     # The observation renders identically (depth to the stored 0.1 mm resolution).
     assert np.array_equal(rgb[0], again.rgb)
