@@ -234,20 +234,25 @@ def from_trials(table, contexts: np.ndarray) -> BanditDataset:
     )
 
 
-def load_trials(trials_path: str | Path, contexts_path: str | Path) -> BanditDataset:
-    """Load a trial table (.parquet or .csv) and its contexts (.npy, N x d)."""
+def read_table(path: Path, expected: str = "a .parquet or .csv table"):
+    """A pandas table from a .parquet or .csv file; other suffixes are a BitesimError
+    saying what was ``expected``."""
     import pandas as pd
 
+    if path.suffix == ".parquet":
+        return pd.read_parquet(path)
+    if path.suffix == ".csv":
+        return pd.read_csv(path)
+    raise BitesimError(f"{path}: expected {expected}")
+
+
+def load_trials(trials_path: str | Path, contexts_path: str | Path) -> BanditDataset:
+    """Load a trial table (.parquet or .csv) and its contexts (.npy, N x d)."""
     trials_path, contexts_path = Path(trials_path), Path(contexts_path)
     for p in (trials_path, contexts_path):
         if not p.is_file():
             raise BitesimError(f"no such file: {p}")
-    if trials_path.suffix == ".parquet":
-        table = pd.read_parquet(trials_path)
-    elif trials_path.suffix == ".csv":
-        table = pd.read_csv(trials_path)
-    else:
-        raise BitesimError(f"{trials_path}: expected a .parquet or .csv trial table")
+    table = read_table(trials_path, "a .parquet or .csv trial table")
     if contexts_path.suffix != ".npy":
         raise BitesimError(f"{contexts_path}: expected a .npy context array")
     return from_trials(table, np.load(contexts_path, allow_pickle=False))

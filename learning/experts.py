@@ -123,8 +123,8 @@ def load_success_table(path: str | Path | None = None) -> SuccessTable:
     """A dataset directory (default: the shipped ``data/dataset``), a trial table
     (.parquet/.csv with food, scene, action, success), ``bitesim report``'s
     ``success_rates.csv``, or its ``pooled_rates.json`` ({food: {action: rate}})."""
-    import pandas as pd
 
+    from learning.bandit_data import read_table
     from learning.report import SHIPPED_DATASET
 
     shipped = path is None
@@ -153,12 +153,7 @@ def load_success_table(path: str | Path | None = None) -> SuccessTable:
                 f"{path}: not a {{food: {{action: rate}}}} JSON file ({err})"
             ) from None
         return SuccessTable(foods, rates, str(path))
-    if path.suffix == ".parquet":
-        frame = pd.read_parquet(path)
-    elif path.suffix == ".csv":
-        frame = pd.read_csv(path)
-    else:
-        raise BitesimError(f"{path}: expected a dataset directory, .parquet, .csv or .json")
+    frame = read_table(path, "a dataset directory, .parquet, .csv or .json")
     if "rate" in frame.columns:
         return SuccessTable.from_long(frame, str(path))
     return SuccessTable.from_trials(frame, str(path))

@@ -126,12 +126,10 @@ def load_context(args, stored: str | None = None):
     scene_index = None
     trials = shipped(args.bandit_trials or SHIPPED_TRIALS)
     if trials.is_file():
-        import pandas as pd
-
+        from learning.bandit_data import read_table
         from learning.contexts import scene_index_of
 
-        read = pd.read_parquet if trials.suffix == ".parquet" else pd.read_csv
-        scene_index = scene_index_of(read(trials))
+        scene_index = scene_index_of(read_table(trials, "a .parquet or .csv trial table"))
     return context_function(kind, weights, scene_index)
 
 
