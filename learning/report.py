@@ -26,12 +26,13 @@ import pandas as pd
 
 from learning import calibration
 from learning.calibration import POOLED, best_actions, rate_matrix, scene_order
+from learning.shipped import DATASET_DIR
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
 
 # The dataset `bitesim report` reads by default: `bitesim dataset --out data/dataset`, run
 # at the repository root. Resolved from the package location, not the working directory.
-SHIPPED_DATASET = Path(__file__).resolve().parents[1] / "data" / "dataset"
+SHIPPED_DATASET = DATASET_DIR  # learning.shipped
 Z95 = 1.959963984540054  # the 97.5% standard-normal quantile
 REQUIRED_COLUMNS = ("food", "scene", "action", "success", "reason")
 

@@ -15,6 +15,7 @@ from learning.features import checks
 from learning.features.extract import extract, load_weights, save_weights
 from learning.features.network import FeatureConfig, SPANet, as_input, preprocess
 from learning.features.pipeline import (
+    EMPTY_DP_RULE,
     compute_features,
     default_train_foods,
     load_inputs,
@@ -131,10 +132,21 @@ def test_masked_loss_clips_targets():
 def test_default_train_foods_are_d_p(dataset_dir):
     table = load_dataset(dataset_dir).trials
     # synthetic.py: even foods have a TA/TV best action, odd ones a VS best action
-    assert default_train_foods(table) == ("banana", "grape")
-    assert resolve_train_foods(table, ["all"]) == ("banana", "grape", "honeydew", "spinach")
+    foods, rule = default_train_foods(table)
+    assert foods == ("banana", "grape") and rule.startswith("D_p")
+    everything = ("banana", "grape", "honeydew", "spinach")
+    assert resolve_train_foods(table, ["all"])[0] == everything
     with pytest.raises(ConfigError, match="--train-foods"):
         resolve_train_foods(table, ["pizza"])
+
+
+def test_empty_d_p_trains_on_every_food(dataset_dir):
+    table = load_dataset(dataset_dir).trials.copy()
+    vs = table["action"].astype(str).str.startswith("VS")
+    table["success"] = vs  # VS best for every food: D_p is empty
+    foods, rule = default_train_foods(table)
+    assert foods == ("banana", "grape", "honeydew", "spinach")
+    assert rule == EMPTY_DP_RULE
 
 
 def test_training_is_deterministic(dataset_dir):

@@ -2,18 +2,20 @@
 
 1. The paper's main comparison - LinUCB vs Exp-Decay vs LinUCB-QG at w_task = 0.7, both
    weighted metrics (M_wt, M_wc), both workload models - from the full ``bitesim
-   experiment`` grid on the shipped bandit dataset (``data/bandit/trials.parquet`` +
-   ``contexts.npy``); its tables and Pareto plots go to ``OUT/experiment/``.
-2. A short online episode (``bitesim online``): live Drake trials, the oracle expert of the
-   shipped success table, LinUCB-QG with the comparison's tuned alpha and best w.
+   experiment`` grid on the contexts of the shipped trial dataset (``data/dataset``); its
+   tables and Pareto plots go to ``OUT/experiment/``. The contexts come from the
+   SPANet-style network trained on that dataset: 187 MB of weights are not shipped, so the
+   first run trains it (deterministic, ~3-4 min on 2 cores) into ``data/bandit`` and later
+   runs reuse it (:mod:`learning.shipped`).
+2. A short online episode (``bitesim online``): live Drake trials, the network's contexts,
+   the oracle expert of the shipped success table, LinUCB-QG with the comparison's tuned
+   alpha and best w, pretrained like the comparison.
 3. A Meshcat replay of one acquisition of that episode, the Pareto plot and the success-rate
    heatmap of the shipped dataset; then where everything is.
 
-Whatever is not shipped yet is replaced, and the demo says so: no bandit dataset -> the
-comparison runs on the synthetic 2048-d dataset; no trained network -> the online contexts
-are block-averaged pixels; no trial dataset (``data/dataset``) -> a mini dataset of
-``MINI_GRID`` is simulated into ``OUT/mini_dataset`` (about a minute; reused next time) for
-the oracle's table, the pixel pretraining data and the heatmap.
+Without ``data/dataset`` (a partial checkout) a mini dataset of ``MINI_GRID`` is simulated
+into ``OUT/mini_dataset`` (about a minute; reused next time) and the network is trained on
+it into ``OUT/mini_bandit``; the demo says so.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import csv
 import time
 from pathlib import Path
 
-from learning.cli.online import SHIPPED_DATASET_DIR, SHIPPED_WEIGHTS, shipped
+from learning import shipped
 
 W_TASK = 0.7
 ONLINE_ITEMS, ONLINE_ATTEMPTS = 4, 3
@@ -49,23 +51,37 @@ def _say(text: str = "") -> None:
     print(text, flush=True)
 
 
-# --------------------------------------------------------------------- 1. comparison
-def comparison(out: Path, seed: int, workers: int):
-    """Run the experiment; print the w_task = 0.7 rows; return (result, shipped?)."""
-    from learning import bandit_data, experiment
-    from learning.cli.experiment import SHIPPED_CONTEXTS, SHIPPED_TRIALS
+# --------------------------------------------------------------------- 0. data
+def trial_dataset(out: Path, seed: int) -> tuple[Path, Path, str]:
+    """(trial dataset, its bandit-data folder, a note): the shipped ones, or a mini dataset
+    simulated now (with its bandit data beside it) when ``data/dataset`` is missing."""
+    if (shipped.DATASET_DIR / "manifest.json").is_file():
+        return shipped.DATASET_DIR, shipped.BANDIT_DIR, f"shipped {shipped.DATASET_DIR}"
+    from manipulation.dataset.generate import generate_dataset
+    from manipulation.dataset.grid import DatasetGrid
 
-    trials, contexts = shipped(SHIPPED_TRIALS), shipped(SHIPPED_CONTEXTS)
-    missing = [str(p) for p in (trials, contexts) if not p.is_file()]
-    if missing:
-        _say(f"  MISSING {', '.join(missing)} (the shipped bandit dataset: `bitesim features`)")
-        _say("  -> the comparison runs on the synthetic 2048-d dataset instead")
-        data = bandit_data.synthetic_dataset(dim=2048, seed=seed)
-        source = f"synthetic (d=2048, seed {seed})"
-    else:
-        data = bandit_data.load_trials(trials, contexts)
-        source = f"shipped {contexts}"
-    description = f"{source}: {data.describe()}"
+    mini = out / "mini_dataset"
+    grid = DatasetGrid(**MINI_GRID, master_seed=seed)
+    _say(f"  MISSING {shipped.DATASET_DIR} (the shipped trial dataset)")
+    _say(
+        f"  -> simulating a mini dataset instead: {len(grid.foods)} foods x "
+        f"{len(grid.scenes)} scene x 6 actions x {grid.trials} trials = {grid.size} trials "
+        f"into {mini}"
+    )
+    t0 = time.perf_counter()
+    result = generate_dataset(mini, grid, workers=2, progress=False)
+    seconds = time.perf_counter() - t0
+    _say(f"     {result.ran} simulated now, {result.already_done} reused, {seconds:.0f} s")
+    return mini, out / "mini_bandit", f"mini {mini} (fallback)"
+
+
+# --------------------------------------------------------------------- 1. comparison
+def comparison(out: Path, seed: int, workers: int, bandit: Path):
+    """Run the experiment on ``bandit``'s contexts; print the w_task = 0.7 rows."""
+    from learning import bandit_data, experiment
+
+    data = bandit_data.load_trials(bandit / shipped.TRIALS.name, bandit / shipped.CONTEXTS.name)
+    description = f"contexts {bandit / shipped.CONTEXTS.name}: {data.describe()}"
     _say(f"  dataset: {description}")
     config = experiment.ExperimentConfig(master_seed=seed)
     result = experiment.run_experiment(data, config, workers=workers)
@@ -80,47 +96,18 @@ def comparison(out: Path, seed: int, workers: int):
         best = rows.loc[rows[f"{metric}_mean"].idxmax(), "method"]
         _say(f"  -> best by {metric}: {best}")
     _say(f"\n  (M_wt and M_wc use the episode total of r_CL; mean ± std over {config.seeds} seeds)")
-    return result, not missing
+    return result
 
 
 # --------------------------------------------------------------------- 2. online
-def trial_dataset(out: Path, seed: int) -> tuple[Path, str]:
-    """The shipped trial dataset, or the mini one (simulated now if needed)."""
-    root = shipped(SHIPPED_DATASET_DIR)
-    if (root / "manifest.json").is_file():
-        return root, f"shipped {root}"
-    from manipulation.dataset.generate import generate_dataset
-    from manipulation.dataset.grid import DatasetGrid
-
-    mini = out / "mini_dataset"
-    grid = DatasetGrid(**MINI_GRID, master_seed=seed)
-    _say(f"  MISSING {root} (the shipped trial dataset: `bitesim dataset --out data/dataset`)")
-    _say(
-        f"  -> simulating a mini dataset instead: {len(grid.foods)} foods x "
-        f"{len(grid.scenes)} scene x 6 actions x {grid.trials} trials = {grid.size} trials "
-        f"into {mini}"
-    )
-    t0 = time.perf_counter()
-    result = generate_dataset(mini, grid, workers=2, progress=False)
-    seconds = time.perf_counter() - t0
-    _say(f"     {result.ran} simulated now, {result.already_done} reused, {seconds:.0f} s")
-    return mini, f"mini {mini} (fallback)"
-
-
-def online_episode(out: Path, seed: int, dataset: Path, result, tuned: bool) -> Path:
+def online_episode(out: Path, seed: int, dataset: Path, bandit: Path, result) -> Path:
     """Run `bitesim online` with the oracle; returns its output directory."""
     from learning.cli import online as online_cli
 
-    weights = shipped(SHIPPED_WEIGHTS)
-    if not weights.is_file():
-        _say(f"  MISSING {weights} (the trained network: `bitesim features`)")
-        _say("  -> online contexts are block-averaged pixels instead")
-    alpha = w = None
-    if tuned:
-        best = result.tables[("main", "M_wt")]
-        row = best[(best["w_task"] == W_TASK) & (best["method"] == "LinUCB-QG")]
-        alpha, w = result.alpha, float(row["param"].iloc[0])
-        _say(f"  LinUCB-QG with the comparison's alpha = {alpha:g} and best w = {w:g}")
+    best = result.tables[("main", "M_wt")]
+    row = best[(best["w_task"] == W_TASK) & (best["method"] == "LinUCB-QG")]
+    alpha, w = result.alpha, float(row["param"].iloc[0])
+    _say(f"  LinUCB-QG with the comparison's alpha = {alpha:g} and best w = {w:g}")
     from learning.experts import load_success_table
 
     table = load_success_table(dataset)
@@ -131,8 +118,9 @@ def online_episode(out: Path, seed: int, dataset: Path, result, tuned: bool) -> 
     ns = argparse.Namespace(
         method="LinUCB-QG", param=w, alpha=alpha, w_task=W_TASK, workload="main",
         pretrain=None, foods=foods, scenes=None, items=ONLINE_ITEMS, attempts=ONLINE_ATTEMPTS,
-        seed=seed, expert="oracle", preview="auto", success_table=dataset, context="auto",
-        weights=None, bandit_trials=None, bandit_contexts=None, dataset=dataset,
+        seed=seed, expert="oracle", preview="auto", success_table=dataset, context="network",
+        weights=bandit / shipped.WEIGHTS.name, bandit_trials=bandit / shipped.TRIALS.name,
+        bandit_contexts=bandit / shipped.CONTEXTS.name, dataset=dataset,
         out=out / "online", replay=None, resume=False, overwrite=True, max_steps=None,
     )  # fmt: skip
     code = online_cli.run(ns)
@@ -177,22 +165,26 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    _say("Bitesim demo 1/3: the paper's main comparison at w_task = 0.7 (bitesim experiment)")
-    result, tuned = comparison(out / "experiment", args.seed, args.workers)
-    t1 = time.perf_counter()
-    _say("\nBitesim demo 2/3: an online episode with live Drake trials and the oracle expert")
-    dataset, dataset_note = trial_dataset(out, args.seed)
+    _say("Bitesim demo 0/3: the shipped data")
+    dataset, bandit, dataset_note = trial_dataset(out, args.seed)
     _say(f"  trial dataset: {dataset_note}")
-    online_dir = online_episode(out, args.seed, dataset, result, tuned)
+    shipped.ensure_bandit_data(dataset, bandit, say=_say)
+    _say(f"  network and contexts: {bandit}")
+    t1 = time.perf_counter()
+    _say("\nBitesim demo 1/3: the paper's main comparison at w_task = 0.7 (bitesim experiment)")
+    result = comparison(out / "experiment", args.seed, args.workers, bandit)
     t2 = time.perf_counter()
+    _say("\nBitesim demo 2/3: an online episode with live Drake trials and the oracle expert")
+    online_dir = online_episode(out, args.seed, dataset, bandit, result)
+    t3 = time.perf_counter()
     _say("\nBitesim demo 3/3: a Meshcat replay, the Pareto plot and the success-rate heatmap")
     replay = replay_one(out, online_dir)
     heat = heatmap(out, dataset)
     pareto = out / "experiment" / "pareto_main_task.png"
-    t3 = time.perf_counter()
+    t4 = time.perf_counter()
     _say(
-        f"\nDone in {t3 - t0:.0f} s (comparison {t1 - t0:.0f} s, online {t2 - t1:.0f} s, "
-        f"pictures {t3 - t2:.0f} s). Everything is in {out}/:"
+        f"\nDone in {t4 - t0:.0f} s (data {t1 - t0:.0f} s, comparison {t2 - t1:.0f} s, online "
+        f"{t3 - t2:.0f} s, pictures {t4 - t3:.0f} s). Everything is in {out}/:"
     )
     for label, path in (
         ("comparison tables", out / "experiment" / "tables.md"),

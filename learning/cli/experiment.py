@@ -8,11 +8,9 @@ from pathlib import Path
 
 from manipulation.errors import BitesimError
 
-# The dataset used when no --contexts/--trials/--original is given. Switch this single
-# constant to "shipped" once the simulated dataset (SHIPPED_TRIALS/SHIPPED_CONTEXTS) exists.
-DEFAULT_SOURCE = "synthetic"
-SHIPPED_TRIALS = Path("data/bandit/trials.parquet")
-SHIPPED_CONTEXTS = Path("data/bandit/contexts.npy")
+# The dataset used when no --contexts/--trials/--original/--synthetic is given: the shipped
+# trial dataset's contexts (learning.shipped builds them on first use).
+DEFAULT_SOURCE = "shipped"
 
 
 def register(subparsers) -> None:
@@ -97,9 +95,17 @@ def load_dataset(args: argparse.Namespace):
             f"trials {args.trials} + contexts {args.contexts}",
         )
     if source == "shipped":
+        from learning import shipped
+
+        if not (shipped.DATASET_DIR / "manifest.json").is_file():
+            raise BitesimError(
+                f"no shipped trial dataset at {shipped.DATASET_DIR}: pass --trials and "
+                "--contexts, --original or --synthetic"
+            )
+        shipped.ensure_bandit_data()
         return (
-            bandit_data.load_trials(SHIPPED_TRIALS, SHIPPED_CONTEXTS),
-            f"shipped dataset {SHIPPED_TRIALS}",
+            bandit_data.load_trials(shipped.TRIALS, shipped.CONTEXTS),
+            f"shipped dataset {shipped.CONTEXTS.parent}",
         )
     if args.synthetic_dim < 1:
         raise BitesimError(f"--synthetic-dim must be >= 1, got {args.synthetic_dim}")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from learning.cli.experiment import SHIPPED_CONTEXTS
+from learning.shipped import BANDIT_DIR, DATASET_DIR
 
-DEFAULT_DATASET = Path("data/dataset")
-DEFAULT_OUT = SHIPPED_CONTEXTS.parent
+DEFAULT_DATASET = DATASET_DIR
+DEFAULT_OUT = BANDIT_DIR
 TRAINING_OPTIONS = ("train_foods", "epochs", "dim", "seed", "rgb_only")
 
 
@@ -48,7 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         nargs="+",
         default=None,
         metavar="FOOD",
-        help="foods to train on, or 'all' (default: D_p, the foods whose best pitch is TA/TV)",
+        help="foods to train on, or 'all' (default: D_p, the foods whose best pitch is TA/TV; "
+        "every food when D_p is empty)",
     )
     p.add_argument("--epochs", type=int, default=None, help="training epochs (default 8)")
     p.add_argument("--dim", type=int, default=None, help="context dimension d (default 2048)")

@@ -6,12 +6,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import learning
-from learning.cli.experiment import SHIPPED_CONTEXTS, SHIPPED_TRIALS
+from learning.shipped import CONTEXTS as SHIPPED_CONTEXTS
+from learning.shipped import DATASET_DIR as SHIPPED_DATASET_DIR
+from learning.shipped import ROOT
+from learning.shipped import TRIALS as SHIPPED_TRIALS
+from learning.shipped import WEIGHTS as SHIPPED_WEIGHTS
 
-ROOT = Path(learning.__file__).resolve().parents[1]
-SHIPPED_WEIGHTS = SHIPPED_CONTEXTS.parent / "spanet.pt"
-SHIPPED_DATASET_DIR = Path("data/dataset")
 DEFAULT_OUT = Path("out/online")
 # Options that make up the OnlineConfig: with --resume, the stored value is used unless the
 # option is given, and a given value must equal the stored one.
@@ -68,7 +68,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    f"shipped {SHIPPED_DATASET_DIR})")  # fmt: skip
     d.add_argument("--context", choices=("auto", "network", "pixels"), default="auto",
                    help="context function: the trained network, or block-averaged pixels "
-                   "(default auto: the network if its weights exist)")  # fmt: skip
+                   "(default auto: the network; without --weights, the one trained on the "
+                   "shipped dataset, built on first use)")  # fmt: skip
     d.add_argument("--weights", type=Path, default=None, metavar="FILE",
                    help=f"network weights (default {SHIPPED_WEIGHTS})")  # fmt: skip
     d.add_argument(
@@ -118,10 +119,16 @@ def load_context(args, stored: str | None = None):
     if kind == "auto":
         if stored is not None:
             kind = "pixels" if stored.startswith("pixels") else "network"
+        elif args.weights is None and not (SHIPPED_DATASET_DIR / "manifest.json").is_file():
+            kind = "pixels"  # nothing to train the network on
         else:
-            kind = "network" if weights.is_file() else "pixels"
+            kind = "network"
     if kind == "pixels":
         return context_function(kind)
+    if args.weights is None:
+        from learning.shipped import ensure_bandit_data
+
+        ensure_bandit_data()
     # The network's scene input: as in the trial table its contexts belong to.
     scene_index = None
     trials = shipped(args.bandit_trials or SHIPPED_TRIALS)

@@ -39,6 +39,7 @@ class FeatureRun:
     config: FeatureConfig
     model: SPANet
     train_foods: tuple[str, ...]
+    train_foods_rule: str  # why these foods (D_p, every food when D_p is empty, given)
     train_rows: np.ndarray  # training foods, not held out
     holdout_rows: np.ndarray  # training foods, held out
     new_rows: np.ndarray  # the other foods (D_v by default)
@@ -56,35 +57,37 @@ def manifest_sha256(root: Path) -> str:
     return hashlib.sha256((Path(root) / "manifest.json").read_bytes()).hexdigest()
 
 
-def default_train_foods(table) -> tuple[str, ...]:
-    """D_p: the foods whose best pitch (by the dataset's success table) is TA or TV."""
+EMPTY_DP_RULE = (
+    "every food: D_p is empty on this dataset (no food has TA or TV as its best pitch, "
+    "ties go to VS), so the network trains on all foods and is scored on their held-out trials"
+)
+
+
+def default_train_foods(table) -> tuple[tuple[str, ...], str]:
+    """D_p, the foods whose best pitch (by the dataset's success table) is TA or TV, and the
+    rule that chose them; every food when D_p is empty (:data:`EMPTY_DP_RULE`)."""
     from learning.bandit_data import from_trials
 
     data = from_trials(table, np.zeros((len(table), 1)))
-    try:
-        pretrain, _ = data.split()
-    except BitesimError as err:
-        raise BitesimError(f"{err}; choose the training foods with --train-foods") from err
+    pretrain = data.foods_with_best_pitch(("TA", "TV"))
     if not pretrain:
-        raise BitesimError(
-            "no food has TA or TV as its best pitch (ties go to VS); choose the training "
-            "foods with --train-foods"
-        )
-    return tuple(data.food_names[f] for f in pretrain)
+        return tuple(sorted(set(map(str, table["food"])))), EMPTY_DP_RULE
+    rule = "D_p: the foods whose best pitch is TA or TV"
+    return tuple(data.food_names[f] for f in pretrain), rule
 
 
-def resolve_train_foods(table, train_foods) -> tuple[str, ...]:
-    """The training foods: D_p by default, ``("all",)`` for every food, else the names
-    given (each must be in the dataset)."""
+def resolve_train_foods(table, train_foods) -> tuple[tuple[str, ...], str]:
+    """The training foods and the rule that chose them: D_p by default (every food if D_p is
+    empty), ``("all",)`` for every food, else the names given (each must be in the dataset)."""
     present = sorted(set(map(str, table["food"])))
     if not train_foods:
         return default_train_foods(table)
     if tuple(train_foods) == ("all",):
-        return tuple(present)
+        return tuple(present), "every food (--train-foods all)"
     for f in train_foods:
         if f not in present:
             raise ConfigError("--train-foods", f, ["all", *present])
-    return tuple(sorted(set(train_foods), key=present.index))
+    return tuple(sorted(set(train_foods), key=present.index)), "the foods given"
 
 
 def load_inputs(dataset, config: FeatureConfig) -> Inputs:
@@ -148,7 +151,10 @@ def compute_features(
                 f"{weights}: takes {config.image_size} px crops, the dataset has {image_side} px"
             )
         config = FeatureConfig.from_dict({**config.to_dict(), "image_size": image_side})
-    train_foods = resolve_train_foods(table, train_foods)
+    if weights is not None:
+        rule = meta.get("train_foods_rule", "as the weights were trained")
+    else:
+        train_foods, rule = resolve_train_foods(table, train_foods)
     data = load_inputs(dataset, config)
     in_train = np.isin(table["food"].astype(str).to_numpy(), train_foods)
     held = holdout_mask(table["trial_id"].tolist(), config.holdout_fraction, config.holdout_seed)
@@ -172,6 +178,7 @@ def compute_features(
         config=config,
         model=model,
         train_foods=train_foods,
+        train_foods_rule=rule,
         train_rows=train_rows,
         holdout_rows=holdout_rows,
         new_rows=new_rows,
@@ -263,6 +270,7 @@ def metadata(run: FeatureRun) -> dict:
         "dataset_manifest_sha256": run.manifest_sha256,
         "n_trials": len(run.trials),
         "train_foods": list(run.train_foods),
+        "train_foods_rule": run.train_foods_rule,
         "n_train": int(run.train_rows.size),
         "n_holdout": int(run.holdout_rows.size),
         "curve": run.curve,
@@ -309,7 +317,8 @@ def report_markdown(run: FeatureRun) -> str:
         f"`{run.manifest_sha256[:16]}`).",
         f"Network: d = {c.dim}, {'RGB-D' if c.use_depth else 'RGB'} {c.image_size} px, trunk "
         f"channels {list(c.channels)}, seed {c.seed}; targets clipped to {list(c.clip)}.",
-        f"Training foods ({len(run.train_foods)}): {', '.join(run.train_foods)}.",
+        f"Training foods ({len(run.train_foods)}): {', '.join(run.train_foods)} "
+        f"({run.train_foods_rule}).",
         f"Trials: {ch['n_train']} training, {ch['n_holdout']} held out "
         f"({c.holdout_fraction:.0%} of the training foods' trials by a hash of the trial id), "
         f"{ch['n_new']} of the other foods.",
