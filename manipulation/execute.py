@@ -62,6 +62,7 @@ class TrialRecord:
     reason: str
     peak_force_n: float = 0.0
     insert_depth_mm: float = 0.0
+    peak_film_n: float = 0.0  # the juice film's largest pull on the food (adhesion.py)
     tines_punctured: int = 0
     t_puncture_s: float | None = None
     t_release_s: float | None = None
@@ -94,6 +95,7 @@ class TrialRecord:
             "reason",
             "peak_force_n",
             "insert_depth_mm",
+            "peak_film_n",
             "tines_punctured",
             "t_puncture_s",
             "t_release_s",
@@ -294,6 +296,8 @@ def simulate_plan(
     skewer = station.skewer
     context = station.create_context()
     pc = plant.GetMyContextFromRoot(context)
+    film = station.adhesion
+    film_context = film.GetMyContextFromRoot(context) if film is not None else None
     t0 = 0.0 if config.from_home else plan.phase("entry").t0
     t_end = plan.duration - t0 + config.hold_s
     lift_end = plan.duration - t0
@@ -340,6 +344,9 @@ def simulate_plan(
             tic = time.perf_counter()
             skewer.update(context, t)
             record.wall_skewer_s += time.perf_counter() - tic
+        if film is not None:
+            pull = float(np.linalg.norm(film.force_W(film_context)))
+            record.peak_film_n = max(record.peak_film_n, pull)
         if t >= lift_end - 1e-9:
             X_WO = station.food_body.EvalPoseInWorld(pc)
             R_WO = X_WO.rotation().matrix()

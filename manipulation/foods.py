@@ -36,6 +36,8 @@ RANGE_FIELDS = {
     "puncture_strength_pa": (1e3, 1e8),
     "shear_strength_pa": (1.0, 1e7),
     "tear_strength_pa": (1e2, 1e8),
+    # Last, so that adding it left every earlier field's draw unchanged (sample_food).
+    "wet_fraction": (0.0, 1.0),
 }
 SIZE_LIMITS_M = (0.001, 0.2)
 
@@ -62,6 +64,7 @@ class FoodSpec:
     puncture_strength_pa: tuple[float, float]
     shear_strength_pa: tuple[float, float]
     tear_strength_pa: tuple[float, float]
+    wet_fraction: tuple[float, float]  # share of a resting face held by a juice film
     dissipation_s: float
     relaxation_time_s: float
     color_rgba: tuple[float, float, float, float]
@@ -83,6 +86,7 @@ class FoodInstance:
     puncture_strength_pa: float
     shear_strength_pa: float
     tear_strength_pa: float
+    wet_fraction: float
     dissipation_s: float
     relaxation_time_s: float
     color_rgba: tuple[float, float, float, float]
@@ -172,6 +176,7 @@ class FoodInstance:
             "puncture_strength_pa": self.puncture_strength_pa,
             "shear_strength_pa": self.shear_strength_pa,
             "tear_strength_pa": self.tear_strength_pa,
+            "wet_fraction": self.wet_fraction,
         }
 
 

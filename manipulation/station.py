@@ -35,6 +35,7 @@ from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
+from manipulation.adhesion import SUPPORT_WET_FRACTION, AdhesionConfig, WetAdhesion
 from manipulation.arm import ArmCommand, ArmConfig, GravityFeedforward, hold
 from manipulation.assets import make_parser
 from manipulation.foods import FoodInstance
@@ -69,6 +70,7 @@ class StationOptions:
     arm: ArmConfig = ArmConfig()
     camera: CameraConfig | None = CameraConfig()
     skewer: SkewerConfig | None = SkewerConfig()  # None: plain contact, no piercing
+    adhesion: AdhesionConfig | None = AdhesionConfig()  # None: no juice film on the plate
     food_resolution_hint_m: float | None = None  # None: from the food's size (see below)
 
 
@@ -90,6 +92,7 @@ class Station:
     meshcat: object | None = None
     visualizer: object | None = None
     skewer: SkewerModel | None = None
+    adhesion: WetAdhesion | None = None
     handles: dict = field(default_factory=dict)
 
     def tine_tip_frame(self):
@@ -276,6 +279,11 @@ def build_station(
     X_WO = plate_frame.CalcPoseInWorld(plant.CreateDefaultContext()) @ X_PO
     plant.SetDefaultFloatingBaseBodyPose(food_body, X_WO)
 
+    adhesion = None
+    if options.adhesion is not None:
+        adhesion = _add_adhesion(builder, plant, scene_graph, food_body, food, scene, plate_frame,
+                                 options.adhesion)  # fmt: skip
+
     command = builder.AddSystem(ArmCommand(len(joints), hold(np.array(arm_cfg.ready_positions))))
     command.set_name("arm_command")
     gravity = builder.AddSystem(GravityFeedforward(plant, arm))
@@ -310,7 +318,33 @@ def build_station(
         meshcat=meshcat,
         visualizer=visualizer,
         skewer=skewer,
+        adhesion=adhesion,
     )
+
+
+def _add_adhesion(builder, plant, scene_graph, food_body, food, scene, plate_frame, config):
+    """The juice film between the food and the surfaces it can rest on (the plate's well,
+    the lettuce bed); None if the food is dry (wet_fraction 0)."""
+    if food.wet_fraction <= 0.0:
+        return None
+    inspector = scene_graph.model_inspector()
+    n_W = plate_frame.CalcPoseInWorld(plant.CreateDefaultContext()).rotation().matrix()[:, 2].copy()
+    supports = {}
+    for body_name, geometry_name, kind in (("plate", "well", "plate"), ("bed", "bed", "bed")):
+        if not plant.HasBodyNamed(body_name):
+            continue
+        for gid in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body_name)):
+            if inspector.GetName(gid).split("::")[-1] == geometry_name:
+                supports[gid] = (SUPPORT_WET_FRACTION[kind], n_W)
+    food_id = plant.GetCollisionGeometriesForBody(food_body)[0]
+    system = builder.AddSystem(
+        WetAdhesion(plant, food_body, food_id, supports, food.wet_fraction, config)
+    )
+    system.set_name("wet_adhesion")
+    builder.Connect(plant.get_contact_results_output_port(), system.get_input_port(0))
+    builder.Connect(plant.get_body_poses_output_port(), system.get_input_port(1))
+    builder.Connect(system.get_output_port(0), plant.get_applied_spatial_force_input_port())
+    return system
 
 
 def _actuator_indices(plant, instance) -> list:

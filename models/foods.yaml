@@ -46,6 +46,12 @@
 # - tear_strength_pa: the lateral bearing stress the tissue beside a tine sustains before
 #   it cuts through (lateral force per tine = sigma * tine width * depth); about half the
 #   puncture strength, since cutting sideways needs no new surface at the tip.
+# - wet_fraction: the share of a face resting on the plate that a juice film wets (the
+#   film pulls with 2 gamma / h = 1.44 kPa over the wetted contact patch: docs/physics.md,
+#   "Juice film"). Cut, juicy flesh 0.7-1.0; intact waxy skin 0 (water beads up on it:
+#   no film); dry florets 0 (they rest on a few bumps); leaves 0, because a lamina is too
+#   flexible to be pulled off at once: it peels, and the peel force 2 gamma b (b its
+#   width, ~5 mN) is below its weight.
 # - dissipation_s: Hunt-Crossley dissipation of the food's contact (wet produce is lossy,
 #   little rebound; 1-5 s/m is Drake's suggested range for soft materials).
 # - relaxation_time_s: the linear dissipation time scale of SAP's compliant contact
@@ -71,6 +77,7 @@ foods:
     puncture_strength_pa: [1.0e5, 1.6e5]      # ripe banana 5-8 N on an 8 mm MT tip [MT]
     shear_strength_pa: [400, 800]   # very soft pulp: ~0.5% of E, pulls off a fork easily
     tear_strength_pa: [5.0e4, 8.0e4]          # half the puncture strength (convention)
+    wet_fraction: [0.7, 1.0]                  # both faces of the slice are cut, juicy pulp
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.95, 0.92, 0.70, 1.0]
@@ -85,6 +92,7 @@ foods:
     puncture_strength_pa: [2.0e5, 3.5e5]      # 10-18 N on an 8 mm MT tip [MT]
     shear_strength_pa: [4000, 9000]           # ~1% of E
     tear_strength_pa: [1.0e5, 1.8e5]          # ~half the puncture strength (convention above)
+    wet_fraction: [0.7, 1.0]                  # cut melon flesh, dripping juice
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.80, 0.90, 0.60, 1.0]
@@ -99,6 +107,7 @@ foods:
     puncture_strength_pa: [8.0e5, 1.4e6]      # skin break 2-4 N with a 2 mm probe (3.1 mm^2)
     shear_strength_pa: [3000, 6000]           # turgid flesh grips the tine
     tear_strength_pa: [3.0e5, 5.0e5]          # the skin resists cutting sideways
+    wet_fraction: 0.0                         # intact waxy skin: water beads up on it, no film
     dissipation_s: 2.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.55, 0.75, 0.30, 1.0]
@@ -113,6 +122,7 @@ foods:
     puncture_strength_pa: [3.0e5, 5.0e5]      # 1-1.5 N with a 2 mm probe [LEAF]
     shear_strength_pa: [300, 600]   # a single lamina holds a tine over only ~0.3 mm
     tear_strength_pa: [4.0e4, 8.0e4]          # leaves tear easily sideways [LEAF]
+    wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
     dissipation_s: 5.0
     relaxation_time_s: 1.0                    # crumpled leaf slab: very lossy (and stable at 5 ms)
     color_rgba: [0.15, 0.45, 0.15, 1.0]
@@ -128,6 +138,7 @@ foods:
     puncture_strength_pa: [4.0e5, 7.0e5]      # curd crumbles before the stem: ~1 N per tine
     shear_strength_pa: [8000, 15000]          # fibrous stem holds well
     tear_strength_pa: [2.0e5, 3.5e5]          # ~half the puncture strength (convention above)
+    wet_fraction: 0.0                         # dry floret, rests on a few bumps
     dissipation_s: 2.0
     relaxation_time_s: 0.5                    # porous floret: lossy as a leaf slab
     color_rgba: [0.96, 0.94, 0.85, 1.0]
@@ -142,6 +153,7 @@ foods:
     puncture_strength_pa: [1.2e5, 2.2e5]      # 6-11 N on an 8 mm MT tip [MT]
     shear_strength_pa: [3000, 6000]           # ~1.5% of E
     tear_strength_pa: [6.0e4, 1.1e5]          # ~half the puncture strength (convention above)
+    wet_fraction: 0.0                         # intact skin, held off the plate by its seeds
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.85, 0.10, 0.15, 1.0]
@@ -157,6 +169,7 @@ foods:
     puncture_strength_pa: [4.0e5, 7.0e5]      # stem tissue, ~1-2 N per tine
     shear_strength_pa: [8000, 15000]          # fibrous stem
     tear_strength_pa: [2.0e5, 3.5e5]          # ~half the puncture strength (convention above)
+    wet_fraction: 0.0                         # dry floret, rests on a few bumps
     dissipation_s: 2.0
     relaxation_time_s: 0.5                    # porous floret: lossy as a leaf slab
     color_rgba: [0.20, 0.50, 0.15, 1.0]
@@ -171,6 +184,7 @@ foods:
     puncture_strength_pa: [1.0e5, 2.0e5]      # ripe kiwi 5-10 N on an 8 mm MT tip [MT]
     shear_strength_pa: [1500, 3500]           # ~1-2% of E (convention above)
     tear_strength_pa: [5.0e4, 1.0e5]          # ~half the puncture strength (convention above)
+    wet_fraction: [0.7, 1.0]                  # both faces of the slice are cut, juicy flesh
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.45, 0.70, 0.15, 1.0]
@@ -185,6 +199,7 @@ foods:
     puncture_strength_pa: [1.0e6, 1.6e6]      # skin rupture 3-5 N with a 2 mm probe
     shear_strength_pa: [1500, 3000]           # watery locules grip weakly
     tear_strength_pa: [2.5e5, 4.0e5]          # tough skin
+    wet_fraction: 0.0                         # intact waxy skin: water beads up on it, no film
     dissipation_s: 2.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.90, 0.15, 0.10, 1.0]
@@ -199,6 +214,7 @@ foods:
     puncture_strength_pa: [5.0e5, 8.0e5]      # 1.5-2.5 N with a 2 mm probe [LEAF]
     shear_strength_pa: [500, 900]             # ~1-2% of E (convention above)
     tear_strength_pa: [8.0e4, 1.4e5]          # ~half the puncture strength (convention above)
+    wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
     dissipation_s: 5.0
     relaxation_time_s: 1.0                    # crumpled leaf slab: very lossy (and stable at 5 ms)
     color_rgba: [0.10, 0.35, 0.15, 1.0]
@@ -213,6 +229,7 @@ foods:
     puncture_strength_pa: [2.5e5, 4.0e5]      # 0.8-1.2 N with a 2 mm probe [LEAF]
     shear_strength_pa: [300, 600]             # ~1-2% of E (convention above)
     tear_strength_pa: [4.0e4, 7.0e4]          # ~half the puncture strength (convention above)
+    wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
     dissipation_s: 5.0
     relaxation_time_s: 1.0                    # crumpled leaf slab: very lossy (and stable at 5 ms)
     color_rgba: [0.55, 0.80, 0.35, 1.0]
@@ -227,6 +244,7 @@ foods:
     puncture_strength_pa: [1.4e6, 2.0e6]      # 70-100 N on an 8 mm tip; strings resist
     shear_strength_pa: [20000, 35000]         # fibrous: grips the tines firmly
     tear_strength_pa: [6.0e5, 9.0e5]          # ~half the puncture strength (convention above)
+    wet_fraction: [0.1, 0.3]                  # rests on its ribbed, waxy outer face; cut ends wet
     dissipation_s: 1.5
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.60, 0.80, 0.40, 1.0]
@@ -241,6 +259,7 @@ foods:
     puncture_strength_pa: [9.0e5, 1.4e6]      # waxy skin: 3-4 N with a 2 mm probe
     shear_strength_pa: [6000, 12000]          # ~1-2% of E (convention above)
     tear_strength_pa: [3.5e5, 6.0e5]          # ~half the puncture strength (convention above)
+    wet_fraction: [0.2, 0.6]                  # waxy skin or moist inner wall down, either way up
     dissipation_s: 1.5
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.85, 0.20, 0.10, 1.0]
@@ -255,6 +274,7 @@ foods:
     puncture_strength_pa: [2.0e6, 3.0e6]      # 100-150 N on an 8 mm MT tip [MT]
     shear_strength_pa: [25000, 40000]         # firm, brittle flesh grips the tines
     tear_strength_pa: [1.0e6, 1.5e6]          # ~half the puncture strength (convention above)
+    wet_fraction: [0.2, 0.5]                  # cut, moist surface; a round stick touches along a line
     dissipation_s: 1.5
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.95, 0.50, 0.10, 1.0]
@@ -269,6 +289,7 @@ foods:
     puncture_strength_pa: [1.0e5, 2.0e5]      # 5-10 N on an 8 mm MT tip; robot threshold 6 N
     shear_strength_pa: [3000, 7000]           # ~1-2% of E (convention above)
     tear_strength_pa: [5.0e4, 1.0e5]          # ~half the puncture strength (convention above)
+    wet_fraction: [0.7, 1.0]                  # cut melon flesh, dripping juice
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.98, 0.60, 0.30, 1.0]
@@ -284,6 +305,7 @@ foods:
                                               # the 2 mm-scale tine tip sees ~2x (edge effect)
     shear_strength_pa: [15000, 25000]         # crisp flesh grips firmly
     tear_strength_pa: [5.0e5, 7.5e5]          # ~half the puncture strength (convention above)
+    wet_fraction: [0.5, 0.9]                  # cut flesh, moist but less juicy than melon
     dissipation_s: 2.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
     color_rgba: [0.96, 0.93, 0.78, 1.0]

@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"  tines punctured {record.tines_punctured}, peak tine force {record.peak_force_n:.2f} N, "
         f"insert depth {record.insert_depth_mm:.1f} mm, final food height "
-        f"{record.final_height_mm:.1f} mm"
+        f"{record.final_height_mm:.1f} mm, peak juice-film pull {record.peak_film_n:.2f} N"
     )
     for e in record.as_dict()["events"]:
         print(
