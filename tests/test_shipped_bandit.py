@@ -61,3 +61,35 @@ def test_built_once_reused_and_rebuilt_for_another_dataset(dataset_dir, tmp_path
 
 def test_no_dataset_is_reported(tmp_path):
     assert "no trial dataset" in shipped.bandit_data_problem(tmp_path / "none", tmp_path / "b")
+
+
+def test_experiment_defaults_to_the_shipped_contexts(dataset_dir, tmp_path, monkeypatch, capsys):
+    """`bitesim experiment` with no dataset option builds the bandit data from the shipped
+    trial dataset (here: a tiny one) and runs on it; without one it says what to pass."""
+    import learning.cli
+    from learning.cli import experiment as experiment_cli
+    from learning.cli import main
+
+    assert experiment_cli.DEFAULT_SOURCE == "shipped"
+    monkeypatch.setattr(learning.cli, "SUBCOMMANDS", ["experiment"])
+    monkeypatch.setattr(shipped, "DATASET_DIR", tmp_path / "none")
+    assert main(["experiment", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--synthetic" in err and "no shipped trial dataset" in err
+
+    bandit = tmp_path / "bandit"
+    monkeypatch.setattr(shipped, "DATASET_DIR", dataset_dir)
+    monkeypatch.setattr(shipped, "BANDIT_DIR", bandit)
+    monkeypatch.setattr(shipped, "TRIALS", bandit / "trials.parquet")
+    monkeypatch.setattr(shipped, "CONTEXTS", bandit / "contexts.npy")
+    real_ensure = shipped.ensure_bandit_data
+    monkeypatch.setattr(
+        shipped,
+        "ensure_bandit_data",
+        lambda *a, **k: real_ensure(dataset_dir, bandit, config=FeatureConfig(**TINY), threads=1),
+    )
+    args = ["experiment", "--quick", "--seeds", "1", "--policy-seeds", "1", "--workers", "1"]
+    assert main([*args, "--out", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert f"shipped dataset {bandit}" in out and "d=16" in out
+    assert (tmp_path / "out" / "tables.md").is_file()
