@@ -9,7 +9,7 @@
    runs reuse it (:mod:`learning.shipped`).
 2. A short online episode (``bitesim online``): live Drake trials, the network's contexts,
    the oracle expert of the shipped success table, LinUCB-QG with the comparison's tuned
-   alpha and best w, pretrained like the comparison.
+   alpha and the w that maximises M_wc (main workload), pretrained like the comparison.
 3. A Meshcat replay of one acquisition of that episode, the Pareto plot and the success-rate
    heatmap of the shipped dataset; then where everything is.
 
@@ -104,10 +104,12 @@ def online_episode(out: Path, seed: int, dataset: Path, bandit: Path, result) ->
     """Run `bitesim online` with the oracle; returns its output directory."""
     from learning.cli import online as online_cli
 
-    best = result.tables[("main", "M_wt")]
+    # The w that maximises M_wc (convergence within 10 attempts, weighted with the workload
+    # cost) under the main workload model: the metric of an episode of few attempts per item.
+    best = result.tables[("main", "M_wc")]
     row = best[(best["w_task"] == W_TASK) & (best["method"] == "LinUCB-QG")]
     alpha, w = result.alpha, float(row["param"].iloc[0])
-    _say(f"  LinUCB-QG with the comparison's alpha = {alpha:g} and best w = {w:g}")
+    _say(f"  LinUCB-QG with the comparison's alpha = {alpha:g} and its M_wc-best w = {w:g}")
     from learning.experts import load_success_table
 
     table = load_success_table(dataset)
