@@ -65,7 +65,10 @@ def ensure_bandit_data(
     if problem is None:
         return Path(bandit_dir)
     say(f"  building the bandit data {bandit_dir} ({problem}):")
-    say(f"  training the network on {dataset_dir} once (deterministic; 1-4 min on 2 cores, by the number of training foods)")
+    say(
+        f"  training the network on {dataset_dir} once (deterministic; 1-4 min on 2 cores, "
+        "by the number of training foods)"
+    )
     t0 = time.perf_counter()
 
     def progress(epoch, rec):
