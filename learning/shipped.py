@@ -5,8 +5,9 @@ The network's weights are 187 MB, too large to ship; they, and the contexts comp
 them, are a deterministic function of the shipped trial dataset and the default
 :class:`~learning.features.network.FeatureConfig` (training is bit-for-bit reproducible on
 CPU, ``tests/test_features.py``). So the first command that needs them builds them
-(:func:`ensure_bandit_data`, about 3-4 minutes on 2 cores) and every later one reuses
-them, as long as the metadata beside the weights names the shipped dataset's manifest.
+(:func:`ensure_bandit_data`, 1-4 minutes on 2 cores by the number of training foods)
+and every later one reuses them, as long as the metadata beside the weights names the
+shipped dataset's manifest.
 """
 
 from __future__ import annotations
