@@ -26,11 +26,19 @@ CONTEXTS = BANDIT_DIR / "contexts.npy"
 WEIGHTS = BANDIT_DIR / "spanet.pt"
 
 
+def has_trial_dataset(root: Path | None = None) -> bool:
+    """Whether ``root`` (default :data:`DATASET_DIR`) holds a trial dataset (its manifest
+    is written last)."""
+    from manipulation.dataset.store import MANIFEST_FILE
+
+    return (Path(DATASET_DIR if root is None else root) / MANIFEST_FILE).is_file()
+
+
 def bandit_data_problem(dataset_dir: Path = DATASET_DIR, bandit_dir: Path = BANDIT_DIR):
     """Why ``bandit_dir`` is not the up-to-date bandit data of ``dataset_dir`` (None if it is)."""
     from learning.features.pipeline import CONTEXTS_FILE, TRIALS_FILE, WEIGHTS_FILE, manifest_sha256
 
-    if not (Path(dataset_dir) / "manifest.json").is_file():
+    if not has_trial_dataset(dataset_dir):
         return f"no trial dataset at {dataset_dir}"
     files = [Path(bandit_dir) / n for n in (TRIALS_FILE, CONTEXTS_FILE, WEIGHTS_FILE)]
     meta = Path(bandit_dir) / Path(WEIGHTS_FILE).with_suffix(".json")

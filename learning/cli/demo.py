@@ -55,7 +55,7 @@ def _say(text: str = "") -> None:
 def trial_dataset(out: Path, seed: int) -> tuple[Path, Path, str]:
     """(trial dataset, its bandit-data folder, a note): the shipped ones, or a mini dataset
     simulated now (with its bandit data beside it) when ``data/dataset`` is missing."""
-    if (shipped.DATASET_DIR / "manifest.json").is_file():
+    if shipped.has_trial_dataset():
         return shipped.DATASET_DIR, shipped.BANDIT_DIR, f"shipped {shipped.DATASET_DIR}"
     from manipulation.dataset.generate import generate_dataset
     from manipulation.dataset.grid import DatasetGrid

@@ -97,7 +97,7 @@ def load_dataset(args: argparse.Namespace):
     if source == "shipped":
         from learning import shipped
 
-        if not (shipped.DATASET_DIR / "manifest.json").is_file():
+        if not shipped.has_trial_dataset():
             raise BitesimError(
                 f"no shipped trial dataset at {shipped.DATASET_DIR}: pass --trials and "
                 "--contexts, --original or --synthetic"

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from learning.shipped import CONTEXTS as SHIPPED_CONTEXTS
 from learning.shipped import DATASET_DIR as SHIPPED_DATASET_DIR
-from learning.shipped import ROOT
+from learning.shipped import ROOT, has_trial_dataset
 from learning.shipped import TRIALS as SHIPPED_TRIALS
 from learning.shipped import WEIGHTS as SHIPPED_WEIGHTS
 
@@ -119,7 +119,7 @@ def load_context(args, stored: str | None = None):
     if kind == "auto":
         if stored is not None:
             kind = "pixels" if stored.startswith("pixels") else "network"
-        elif args.weights is None and not (SHIPPED_DATASET_DIR / "manifest.json").is_file():
+        elif args.weights is None and not has_trial_dataset():
             kind = "pixels"  # nothing to train the network on
         else:
             kind = "network"
