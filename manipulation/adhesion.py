@@ -85,11 +85,6 @@ class WetAdhesion(LeafSystem):
             prerequisites_of_calc={self.xd_ticket()},
         )
 
-    @property
-    def active(self) -> bool:
-        """Whether any support can hold this food by a film at all."""
-        return bool(self._supports)
-
     def force_W(self, context) -> np.ndarray:
         """The film's current pull on the food (world frame), N."""
         return np.array(context.get_discrete_state(self._state).get_value()[:3])

@@ -5,7 +5,7 @@
    experiment`` grid on the contexts of the shipped trial dataset (``data/dataset``); its
    tables and Pareto plots go to ``OUT/experiment/``. The contexts come from the
    SPANet-style network trained on that dataset: 187 MB of weights are not shipped, so the
-   first run trains it (deterministic, ~3-4 min on 2 cores) into ``data/bandit`` and later
+   first run trains it (deterministic, ~1 min on 2 cores) into ``data/bandit`` and later
    runs reuse it (:mod:`learning.shipped`).
 2. A short online episode (``bitesim online``): live Drake trials, the network's contexts,
    the oracle expert of the shipped success table, LinUCB-QG with the comparison's tuned
