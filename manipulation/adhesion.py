@@ -23,6 +23,7 @@ to the plant's applied-spatial-force input.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,6 +55,21 @@ class AdhesionConfig:
 SUPPORT_WET_FRACTION = {"plate": 1.0, "bed": 0.2}
 
 
+def _rotate_into_body(q_wxyz, v_W) -> tuple[float, float, float]:
+    """R_WB^T v_W for the body orientation given as a (not necessarily unit) quaternion
+    [w, x, y, z]: a world vector expressed in the body frame."""
+    w, x, y, z = (float(c) for c in q_wxyz)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    a, b, c = v_W
+    # Columns of R_WB dotted with v_W.
+    return (
+        (1 - 2 * (y * y + z * z)) * a + 2 * (x * y + w * z) * b + 2 * (x * z - w * y) * c,
+        2 * (x * y - w * z) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z + w * x) * c,
+        2 * (x * z + w * y) * a + 2 * (y * z - w * x) * b + (1 - 2 * (x * x + y * y)) * c,
+    )
+
+
 class WetAdhesion(LeafSystem):
     """Latches the film's pull on the food from the last step's contact results."""
 
@@ -64,7 +80,7 @@ class WetAdhesion(LeafSystem):
         self._body_index = food_body.index()
         self._food_id = food_geometry_id
         self._supports = {
-            gid: (float(frac) * float(food_fraction), np.asarray(n_W, dtype=float))
+            gid: (float(frac) * float(food_fraction), tuple(float(c) for c in n_W))
             for gid, (frac, n_W) in supports.items()
             if frac * food_fraction > 0.0
         }
@@ -72,8 +88,10 @@ class WetAdhesion(LeafSystem):
         self._contacts = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults())
         )
-        self._poses = self.DeclareAbstractInputPort(
-            "body_poses", plant.get_body_poses_output_port().Allocate()
+        # The food's own state [quaternion wxyz, p_WBo, velocities]: a 13-vector is far
+        # cheaper to evaluate from Python than the pose list of every body.
+        self._food_state = self.DeclareVectorInputPort(
+            "food_state", plant.num_multibody_states(food_body.model_instance())
         )
         # State: force on the food in W (3), application point in the food's frame (3).
         self._state = self.DeclareDiscreteState(6)
@@ -90,29 +108,34 @@ class WetAdhesion(LeafSystem):
         return np.array(context.get_discrete_state(self._state).get_value()[:3])
 
     def _update(self, context, discrete_state) -> None:
+        # Scalar arithmetic: this runs every step, and numpy's per-call overhead on
+        # 3-vectors would dominate it.
         results = self._contacts.Eval(context)
-        force = np.zeros(3)
-        moment_point = np.zeros(3)
-        weight = 0.0
+        fx = fy = fz = cx = cy = cz = weight = 0.0
         for i in range(results.num_hydroelastic_contacts()):
             surface = results.hydroelastic_contact_info(i).contact_surface()
-            ids = (surface.id_M(), surface.id_N())
-            if self._food_id not in ids:
+            id_M, id_N = surface.id_M(), surface.id_N()
+            if id_M == self._food_id:
+                support = self._supports.get(id_N)
+            elif id_N == self._food_id:
+                support = self._supports.get(id_M)
+            else:
                 continue
-            other = ids[1] if ids[0] == self._food_id else ids[0]
-            if other not in self._supports:
+            if support is None:
                 continue
-            fraction, n_W = self._supports[other]
+            fraction, n_W = support
             f = self._pressure * fraction * surface.total_area()
-            force -= f * n_W
-            moment_point += f * np.asarray(surface.centroid())
+            fx, fy, fz = fx - f * n_W[0], fy - f * n_W[1], fz - f * n_W[2]
+            c = surface.centroid()
+            cx, cy, cz = cx + f * c[0], cy + f * c[1], cz + f * c[2]
             weight += f
-        p_BoBq_B = np.zeros(3)
+        p_BoBq_B = (0.0, 0.0, 0.0)
         if weight > 0.0:
-            X_WB = self._poses.Eval(context)[int(self._body_index)]
-            p_BoBq_B = X_WB.inverse().multiply(moment_point / weight)
+            q = self._food_state.Eval(context)
+            p_BoBq_B = _rotate_into_body(q[:4], (cx / weight - q[4], cy / weight - q[5],
+                                                 cz / weight - q[6]))  # fmt: skip
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([force, p_BoBq_B])
+            np.array((fx, fy, fz, *p_BoBq_B))
         )
 
     def _output(self, context, output) -> None:

@@ -43,7 +43,7 @@ FIELD_RANGES = {
     "roll_deg": (-180.0, 180.0),
     "start_offset_m": (0.02, 0.20),
     "approach_angle_deg": (-45.0, 45.0),
-    "insertion_depth_m": (0.0, 0.035),  # the tines are 35 mm long (models/fork/fork.sdf)
+    "insertion_depth_m": (0.0, 0.035),  # the tines are 35 mm long (models/fork/fork.urdf)
     "dwell_s": (0.0, 5.0),
     "lift_height_m": (0.02, 0.25),
     "speed_scaling": (0.05, 1.0),

@@ -51,7 +51,8 @@ class SkewerConfig:
     enough for SAP at 5 ms (stack-notes: stable for 500-1e6 N/m per rod).
     touch_force_n: a tine touches the food above this contact force.
     release_clearance_m: after a release the tine-food contact stays filtered until the
-    two are at least this far apart (re-enabling contact inside the food would shoot it).
+    two are at least this far apart (re-enabling contact inside the food would shoot it);
+    checked every separation_check_steps steps (a signed-distance query costs ~30 us).
     tip_engagement_m: a pierced tine bears lateral load over at least its tapered tip
     (~2 mm long), however shallow it is in.
     moment_lever_m: a second, lateral-only coupling point this far up the tine makes the
@@ -72,6 +73,7 @@ class SkewerConfig:
     rod_damping_n_s_m: float = 2.0
     touch_force_n: float = 1e-3
     release_clearance_m: float = 5e-4
+    separation_check_steps: int = 4
     tip_engagement_m: float = 0.002
     moment_lever_m: float = 0.004
     split_pressure_ratio: float = 1.0
@@ -95,6 +97,7 @@ class TineState:
     Q_O: np.ndarray | None = None  # food-side coupling point at the tip
     A_F: np.ndarray | None = None  # fork-side coupling point (slides along the tine)
     Q2_O: np.ndarray | None = None  # food-side point one lever up the tine (moment)
+    kerf_O: tuple | None = None  # (start, front) of the slot the tine has cut, food frame O
     filtered: bool = False
     depth_m: float = 0.0
     peak_force_n: float = 0.0
@@ -344,7 +347,11 @@ class SkewerModel:
                 event = self._hold(pc, tine, kin, axis_W, tip_W, t)
                 if event is not None:
                     new_events.append(event)
-            elif tine.filtered and self._separated(pc, tine):
+            elif (
+                tine.filtered
+                and round(t / self.time_step) % cfg.separation_check_steps == 0
+                and self._separated(pc, tine)
+            ):
                 self._set_filter(root_context, tine, False)
                 tine.state, tine.entry_O = FREE, None
         self.events.extend(new_events)
@@ -361,6 +368,7 @@ class SkewerModel:
         X_OF = _Kinematics.of(self.fork_body, self.food_body, pc)
         axis_O = X_OF.R_WO.T @ (X_OF.R_WF @ tine.axis_F)
         tine.Q2_O = tine.Q_O - self.config.moment_lever_m * axis_O
+        tine.kerf_O = (np.array(tine.Q_O), np.array(tine.Q_O))  # no slot cut yet
         self._write_rods(pc, tine)
         for cid in tine.constraint_ids:
             self.plant.SetConstraintActiveStatus(pc, cid, True)
@@ -449,12 +457,9 @@ class SkewerModel:
             tine.A_F = tine.A_F - excess / k * tine.axis_F
             changed = True
         lateral = tip_next + upper_next
-        lateral = lateral - np.dot(lateral, axis_W) * axis_W
-        bearing = food.tear_strength_pa * tine.width_m * max(depth, cfg.tip_engagement_m)
-        size = _norm(lateral)
-        if size > bearing:  # both food points follow the tine: the tissue is cut
-            shift_W = (size - bearing) / (2 * k) * lateral / size
-            shift_O = kin.R_WO.T @ shift_W
+        lateral_O = kin.R_WO.T @ (lateral - np.dot(lateral, axis_W) * axis_W)
+        shift_O = self._kerf_shift(tine, lateral_O, depth)
+        if shift_O is not None:  # both food points follow the tine
             tine.Q_O = tine.Q_O + shift_O
             tine.Q2_O = tine.Q2_O + shift_O
             tine.slot_moved = True  # check against the surface next step
@@ -462,6 +467,41 @@ class SkewerModel:
         if changed:
             self._write_rods(pc, tine)
         return None
+
+    def _kerf_shift(self, tine: TineState, lateral_O: np.ndarray, depth: float):
+        """How far the food-side points move across the tine this step (food frame), or None.
+
+        The tine has cut a straight slot from ``kerf_O[0]`` to ``kerf_O[1]`` (its front);
+        Q lies on it. Inside the slot there is no tissue left to bear on, so Q first moves
+        freely along it (never past its ends) towards where the lateral force F' would
+        vanish, Q + F' / (2 k) (two points, tip and upper, each held by k). What is left of
+        F' there is borne up to T = sigma_t * w * max(d, 2 mm); beyond it the tine cuts on
+        and the slot grows to Q's new position.
+        """
+        k = self.config.rod_stiffness_n_m
+        start, front = tine.kerf_O
+        q = tine.Q_O
+        slot = front - start
+        length = _norm(slot)
+        shift = np.zeros(3)
+        if length > 1e-12:  # slide within the slot
+            e = slot / length
+            s = float(np.dot(q - start, e))
+            along = float(np.dot(lateral_O, e)) / (2 * k)
+            shift = (min(max(s + along, 0.0), length) - s) * e
+        residual = lateral_O - 2 * k * shift
+        size = _norm(residual)
+        bearing = (
+            self.food.tear_strength_pa * tine.width_m * max(depth, self.config.tip_engagement_m)
+        )
+        if size > bearing:  # the tissue beside the tine fails: the slot grows
+            free = q + shift
+            shift = shift + (size - bearing) / (2 * k) * residual / size
+            at_front = length <= 1e-12 or _norm(free - front) <= 1e-9
+            tine.kerf_O = (start if at_front else free, q + shift)
+        if shift[0] == 0.0 and shift[1] == 0.0 and shift[2] == 0.0:
+            return None
+        return shift
 
     def ligament_m(self, tine: TineState, kin: _Kinematics) -> tuple[float, float]:
         """(ligament, wedge width) in the horizontal direction where splitting is likeliest:

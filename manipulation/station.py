@@ -342,7 +342,9 @@ def _add_adhesion(builder, plant, scene_graph, food_body, food, scene, plate_fra
     )
     system.set_name("wet_adhesion")
     builder.Connect(plant.get_contact_results_output_port(), system.get_input_port(0))
-    builder.Connect(plant.get_body_poses_output_port(), system.get_input_port(1))
+    builder.Connect(
+        plant.get_state_output_port(food_body.model_instance()), system.get_input_port(1)
+    )
     builder.Connect(system.get_output_port(0), plant.get_applied_spatial_force_input_port())
     return system
 

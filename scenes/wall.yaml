@@ -6,7 +6,7 @@
 directives:
 - add_model:
     name: table
-    file: package://bitesim/table/table.sdf
+    file: package://bitesim/table/table.urdf
 - add_weld:
     parent: world
     child: table::table
@@ -18,13 +18,13 @@ directives:
     child: jaco::base
 - add_model:
     name: fork
-    file: package://bitesim/fork/fork.sdf
+    file: package://bitesim/fork/fork.urdf
 - add_weld:
     parent: jaco::end_effector
     child: fork::fork_mount
 - add_model:
     name: plate
-    file: package://bitesim/plate/plate.sdf
+    file: package://bitesim/plate/plate.urdf
 - add_weld:
     parent: world
     child: plate::plate

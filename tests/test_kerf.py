@@ -1,0 +1,91 @@
+"""The slot (kerf) a pierced tine cuts across itself: no tissue is left inside it to bear on.
+
+Unit tests of ``SkewerModel._kerf_shift``, the lateral part of the coupling update, on a
+model with only the fields it reads (no plant needed).
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from manipulation.skewer import SkewerConfig, SkewerModel, TineState
+
+K = SkewerConfig().rod_stiffness_n_m
+TEAR_PA, WIDTH_M, DEPTH_M = 5.0e4, 0.0025, 0.010
+BEARING_N = TEAR_PA * WIDTH_M * DEPTH_M  # 1.25 N
+
+
+def _model() -> SkewerModel:
+    model = SkewerModel.__new__(SkewerModel)
+    model.food = SimpleNamespace(tear_strength_pa=TEAR_PA)
+    model.config = SkewerConfig()
+    return model
+
+
+def _tine(q=(0.0, 0.0, 0.0), start=None) -> TineState:
+    tine = TineState("tine_0", None, np.zeros(3), np.array([0.0, 0.0, 1.0]), WIDTH_M, 0.002, 0.035)
+    tine.Q_O = np.array(q, dtype=float)
+    tine.kerf_O = (np.array(start if start is not None else q, dtype=float), tine.Q_O.copy())
+    return tine
+
+
+def _shift(model, tine, lateral):
+    return model._kerf_shift(tine, np.array(lateral, dtype=float), DEPTH_M)
+
+
+def test_below_the_bearing_capacity_the_tissue_holds_elastically():
+    assert _shift(_model(), _tine(), [0.9 * BEARING_N, 0.0, 0.0]) is None
+
+
+def test_above_it_the_tine_cuts_and_the_slot_grows_to_the_new_point():
+    model, tine = _model(), _tine()
+    shift = _shift(model, tine, [BEARING_N + 2.0, 0.0, 0.0])
+    assert shift == pytest.approx([2.0 / (2 * K), 0.0, 0.0])
+    start, front = tine.kerf_O
+    assert np.allclose(start, 0.0) and np.allclose(front, shift)
+
+
+def test_reversing_the_load_moves_back_through_the_slot_without_resistance():
+    """A load well below the bearing capacity moves the tine back along its own slot (the
+    lift of a tilted fork retracing its entry), but never past the slot's start."""
+    model = _model()
+    tine = _tine(q=(0.004, 0.0, 0.0), start=(0.0, 0.0, 0.0))
+    small = -0.2 * BEARING_N
+    assert _shift(model, tine, [small, 0.0, 0.0]) == pytest.approx([small / (2 * K), 0, 0])
+    big = -0.99 * BEARING_N * 100  # would go 12 mm back: stops at the start, then bears
+    tine = _tine(q=(0.004, 0.0, 0.0), start=(0.0, 0.0, 0.0))
+    shift = _shift(model, tine, [big, 0.0, 0.0])
+    moved_back = -0.004 + (big + 2 * K * 0.004 + BEARING_N) / (2 * K)  # then cuts past start
+    assert shift == pytest.approx([moved_back, 0.0, 0.0])
+
+
+def test_across_the_slot_its_walls_bear_like_intact_tissue():
+    tine = _tine(q=(0.004, 0.0, 0.0), start=(0.0, 0.0, 0.0))
+    assert _shift(_model(), tine, [0.0, 0.9 * BEARING_N, 0.0]) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(0.0, 0.01),
+    st.floats(-5.0, 5.0),
+    st.floats(-5.0, 5.0),
+)
+def test_the_point_stays_on_its_slot_unless_it_cuts(s, fx, fy):
+    """Property: with the slot along x, Q ends on the slot (0 <= x <= front, y = 0) whenever
+    the load left after sliding is within the bearing capacity, and the slot always ends
+    where Q ends."""
+    tine = _tine(q=(s, 0.0, 0.0), start=(0.0, 0.0, 0.0))
+    tine.kerf_O = (np.zeros(3), np.array([0.01, 0.0, 0.0]))
+    shift = _shift(_model(), tine, [fx, fy, 0.0])
+    q = tine.Q_O + (shift if shift is not None else 0.0)
+    x_free = min(max(s + fx / (2 * K), 0.0), 0.01)
+    residual = np.hypot(fx - 2 * K * (x_free - s), fy)
+    if residual <= BEARING_N:
+        assert 0.0 <= q[0] <= 0.01 + 1e-12 and q[1] == 0.0
+    else:
+        assert np.allclose(tine.kerf_O[1], q)
