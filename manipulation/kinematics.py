@@ -55,8 +55,12 @@ def solve_tine_tip_pose(station, p_WT, R_WT, q_seed, position_tol_m=1e-4, angle_
     plant = station.plant
     # A context from the station has the skewer couplings switched off: IK adds the
     # plant's active constraints, and a coupling to the food would make it infeasible.
-    root_context = station.create_context()  # keep alive: plant_context lives inside it
-    plant_context = plant.GetMyMutableContextFromRoot(root_context)
+    # One per station, reset to the default state for each solve (a diagram context with
+    # the camera's renderer costs ~20 ms to create).
+    if "ik_context" not in station.handles:
+        station.handles["ik_context"] = station.create_context()
+    plant_context = plant.GetMyMutableContextFromRoot(station.handles["ik_context"])
+    plant.SetDefaultState(plant_context, plant_context.get_mutable_state())
     ik = make_inverse_kinematics(plant, plant_context)
     tip = station.tine_tip_frame()
     p = np.asarray(p_WT, dtype=float)

@@ -233,6 +233,7 @@ class SkewerModel:
         self.time_step = plant.time_step()
         self._hull = None
         self._width_axes_F: dict[str, np.ndarray] = {}  # each tine's width direction in F
+        self._rods: dict[str, list] = {}  # each tine's rod directions (fixed in F)
 
     @classmethod
     def add_to_plant(cls, plant, scene_graph, fork_body, food_body, food, config=SkewerConfig()):
@@ -246,7 +247,8 @@ class SkewerModel:
             tine = TineState(
                 name, gid, tip_F, axis_F, float(size[0]), float(size[1]), float(size[2])
             )
-            for direction, _ in _rod_directions(axis_F):
+            model._rods[name] = _rod_directions(axis_F)
+            for direction, _ in model._rods[name]:
                 tine.constraint_ids.append(
                     plant.AddDistanceConstraint(
                         fork_body,
@@ -378,9 +380,7 @@ class SkewerModel:
         from pydrake.multibody.plant import DistanceConstraintParams
 
         cfg = self.config
-        for cid, (direction, upper) in zip(
-            tine.constraint_ids, _rod_directions(tine.axis_F), strict=True
-        ):
+        for cid, (direction, upper) in zip(tine.constraint_ids, self._rods[tine.name], strict=True):
             A = tine.A_F - cfg.moment_lever_m * tine.axis_F if upper else tine.A_F
             params = DistanceConstraintParams(
                 self.fork_body.index(),
