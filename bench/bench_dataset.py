@@ -4,8 +4,12 @@ Targets (issue: Dataset): 2 workers >= 1.8x one; Ray within 15% of the local poo
 same grid. Every run generates the same grid into a fresh directory (so nothing is
 resumed) through the same entry point as ``bitesim dataset``; Ray runs against a local
 2-CPU cluster started here (with its own auth token, as Ray >= 2.61 requires). The machine
-must be otherwise idle for the numbers to mean anything.
-Run: ``.venv/bin/python bench/bench_dataset.py [--foods apple banana grape] [--trials 2]``.
+must be otherwise idle for the numbers to mean anything. ``--repeat N`` runs the 2-worker
+pool and Ray alternately N times (pool, Ray, pool, Ray, ...; a fresh Ray cluster for each
+Ray run, its start-up not timed) and reports every pair, so that a slow spell of a shared
+host shows as spread instead of as a difference between the backends.
+Run: ``.venv/bin/python bench/bench_dataset.py [--foods apple banana grape] [--trials 2]
+[--repeat 2] [--skip-single]``.
 """
 
 from __future__ import annotations
@@ -33,39 +37,61 @@ def _run(out: Path, grid, workers=None, ray_address=None) -> float:
     return elapsed
 
 
+def _ray_run(out: Path, grid) -> float:
+    from manipulation.dataset.ray_local import local_ray_cluster
+
+    with local_ray_cluster(num_cpus=2) as (address, env):
+        os.environ["RAY_AUTH_TOKEN"] = env["RAY_AUTH_TOKEN"]
+        try:
+            return _run(out, grid, ray_address=address)
+        finally:
+            import ray
+
+            ray.shutdown()  # before the cluster stops, or the driver dies with it
+
+
 def main() -> None:
+    import statistics
+
     from manipulation.dataset.grid import DatasetGrid
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--foods", nargs="+", default=["apple", "banana", "grape", "lettuce"])
     ap.add_argument("--trials", type=int, default=2)
     ap.add_argument("--no-ray", action="store_true")
+    ap.add_argument("--repeat", type=int, default=1, help="alternating pool / Ray rounds")
+    ap.add_argument("--skip-single", action="store_true", help="no 1-worker run")
     args = ap.parse_args()
     grid = DatasetGrid(foods=tuple(args.foods), trials=args.trials, master_seed=0)
     tmp = Path(tempfile.mkdtemp(prefix="bench_dataset_"))
-    rows = []
-    for workers in (1, 2):
-        t = _run(tmp / f"pool{workers}", grid, workers=workers)
-        rows.append((f"local pool, {workers} worker(s)", t))
-    if not args.no_ray:
-        from manipulation.dataset.ray_local import local_ray_cluster
-
-        with local_ray_cluster(num_cpus=2) as (address, env):
-            os.environ["RAY_AUTH_TOKEN"] = env["RAY_AUTH_TOKEN"]
-            t = _run(tmp / "ray", grid, ray_address=address)
-            rows.append(("Ray tasks, local 2-CPU cluster", t))
+    single = None if args.skip_single else _run(tmp / "pool1", grid, workers=1)
+    pairs = []
+    for _ in range(max(1, args.repeat)):
+        pool = _run(tmp / "pool2", grid, workers=2)
+        ray_t = None if args.no_ray else _ray_run(tmp / "ray", grid)
+        pairs.append((pool, ray_t))
     shutil.rmtree(tmp, ignore_errors=True)
     print(f"machine: {describe(('drake', 'ray'))}")
     print(
         f"grid: {len(grid.foods)} foods x 3 scenes x 6 actions x {grid.trials} = {grid.size} "
         "trials (each: build, observe, plan, simulate, store)"
     )
-    print("\n| backend | wall s | trials/s | vs 1 worker |\n|---|---|---|---|")
-    base = rows[0][1]
-    for name, t in rows:
-        print(f"| {name} | {t:.1f} | {grid.size / t:.2f} | {base / t:.2f}x |")
-    if len(rows) == 3:
-        print(f"\nRay / pool (2 workers) wall time: {rows[2][1] / rows[1][1]:.3f}")
+    print("\n| round | backend | wall s | trials/s | vs 1 worker |\n|---|---|---|---|---|")
+    if single is not None:
+        print(f"| - | local pool, 1 worker | {single:.1f} | {grid.size / single:.2f} | 1.00x |")
+    for i, (pool, ray_t) in enumerate(pairs, 1):
+        for name, t in (("local pool, 2 workers", pool), ("Ray tasks, local 2-CPU cluster", ray_t)):
+            if t is None:
+                continue
+            speedup = f"{single / t:.2f}x" if single is not None else "-"
+            print(f"| {i} | {name} | {t:.1f} | {grid.size / t:.2f} | {speedup} |")
+    if single is not None:
+        best = statistics.median(p for p, _ in pairs)
+        print(f"\n2 workers / 1 worker (median pool round): {single / best:.2f}x")
+    ratios = [r / p for p, r in pairs if r is not None]
+    if ratios:
+        listed = ", ".join(f"{r:.3f}" for r in ratios)
+        print(f"Ray / pool wall time per round: {listed}; median {statistics.median(ratios):.3f}")
 
 
 if __name__ == "__main__":
