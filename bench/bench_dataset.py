@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import secrets
 import shutil
 import tempfile
 import time
@@ -37,10 +38,13 @@ def _run(out: Path, grid, workers=None, ray_address=None) -> float:
     return elapsed
 
 
+TOKEN = secrets.token_hex(32)  # one for every cluster of this run (see local_ray_cluster)
+
+
 def _ray_run(out: Path, grid) -> float:
     from manipulation.dataset.ray_local import local_ray_cluster
 
-    with local_ray_cluster(num_cpus=2) as (address, env):
+    with local_ray_cluster(num_cpus=2, token=TOKEN) as (address, env):
         os.environ["RAY_AUTH_TOKEN"] = env["RAY_AUTH_TOKEN"]
         try:
             return _run(out, grid, ray_address=address)
@@ -65,11 +69,13 @@ def main() -> None:
     grid = DatasetGrid(foods=tuple(args.foods), trials=args.trials, master_seed=0)
     tmp = Path(tempfile.mkdtemp(prefix="bench_dataset_"))
     single = None if args.skip_single else _run(tmp / "pool1", grid, workers=1)
+    print(f"1 worker: {single} s", flush=True)
     pairs = []
     for _ in range(max(1, args.repeat)):
         pool = _run(tmp / "pool2", grid, workers=2)
         ray_t = None if args.no_ray else _ray_run(tmp / "ray", grid)
         pairs.append((pool, ray_t))
+        print(f"round {len(pairs)}: pool {pool:.1f} s, Ray {ray_t} s", flush=True)
     shutil.rmtree(tmp, ignore_errors=True)
     print(f"machine: {describe(('drake', 'ray'))}")
     print(

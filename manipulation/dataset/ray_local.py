@@ -21,19 +21,21 @@ def _free_port() -> int:
 
 
 @contextmanager
-def local_ray_cluster(num_cpus: int = 2) -> Iterator[tuple[str, dict]]:
+def local_ray_cluster(num_cpus: int = 2, token: str | None = None) -> Iterator[tuple[str, dict]]:
     """Start ``ray start --head`` with ``num_cpus`` CPUs; yield (address, environment).
 
     Ray >= 2.61 authenticates every cluster with a token: the cluster gets a fresh one, and
     the yielded environment (os.environ plus RAY_AUTH_TOKEN) is what a client needs to
-    connect. The cluster is stopped on exit (``ray stop`` stops every Ray process of this
-    machine's user: do not use this next to a cluster you want to keep).
+    connect. Pass the same ``token`` to clusters started one after another in one process:
+    Ray's client keeps the first token it read. The cluster is stopped on exit (``ray
+    stop`` stops every Ray process of this machine's user: do not use this next to a
+    cluster you want to keep).
     """
     ray_cli = Path(sys.executable).with_name("ray")
     if not ray_cli.exists():
         raise BitesimError("the ray command is not installed: pip install -e '.[ray]'")
     port = _free_port()
-    env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+    env = {**os.environ, "RAY_AUTH_TOKEN": token or secrets.token_hex(32)}
     start = [str(ray_cli), "start", "--head", f"--num-cpus={num_cpus}", f"--port={port}"]
     start += ["--include-dashboard=false", "--disable-usage-stats"]
     subprocess.run(start, env=env, check=True, capture_output=True, timeout=300)
