@@ -429,7 +429,8 @@ class SkewerModel:
         where that would exceed the holding force H, the fork-side point A slides along
         the tine now so that it equals H (the food slides on the tine). Across it, where
         it would exceed the bearing capacity T, the food-side point Q moves with the tine
-        (the tine cuts a slot through the tissue). The tine is out when the food's entry
+        (the tine cuts a slot through the tissue; inside a slot it has already cut, Q moves
+        freely: :meth:`_kerf_shift`). The tine is out when the food's entry
         point passes its tip (slipped_off) or when the slot reaches the food's surface
         (tore_off).
         """
