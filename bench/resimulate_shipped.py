@@ -1,0 +1,90 @@
+"""Judge a physics change without regenerating the dataset: paired re-simulation.
+
+Re-runs the first ``--k`` trials of every selected (food, scene, action) cell of a dataset
+(default: the shipped one) with the code on ``sys.path`` (run it from the root of the
+tree whose code you want to test), on the same seeds, and prints which labels changed.
+It then projects the calibration: each pooled cell's rate is the stored rate plus the
+cell's mean label change on the re-simulated trials, compared with the real robot by
+``learning.calibration.compare_to_reference``. Paired seeds make the change's effect far
+less noisy than comparing two independent runs. 360 trials (10 calibration foods x 6
+actions x 3 scenes x 2) take ~3.5 min on 2 cores.
+
+Run: ``.venv/bin/python bench/resimulate_shipped.py [--foods apple banana] [--actions TV-0]
+[--k 2] [--workers 2] [--dataset DIR] [--out changed.parquet]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
+sys.path.insert(0, os.getcwd())  # the code under test, ahead of the editable install
+
+CALIBRATION_FOODS = (
+    "apple banana cantaloupe carrot cauliflower cherry_tomato grape lettuce spinach strawberry"
+).split()
+
+
+def _label(job: tuple) -> tuple[str, bool, str]:
+    from manipulation.execute import run_trial
+
+    trial_id, scene, food, action, seed = job
+    record = run_trial(scene, food, action, int(seed))
+    return trial_id, bool(record.success), record.reason
+
+
+def main() -> None:
+    import numpy as np
+    import pandas as pd
+
+    from learning.calibration import compare_to_reference
+    from learning.report import success_table
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--foods", nargs="+", default=list(CALIBRATION_FOODS))
+    ap.add_argument("--actions", nargs="+", default=None)
+    ap.add_argument("--k", type=int, default=2, help="trials per (food, scene, action) cell")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--dataset", type=Path, default=Path("data/dataset"))
+    ap.add_argument("--out", type=Path, default=None, help="Parquet of old and new labels")
+    args = ap.parse_args()
+    columns = ["trial_id", "food", "scene", "action", "seed", "trial", "success", "reason"]
+    stored = pd.read_parquet(args.dataset / "trials.parquet", columns=columns)
+    chosen = stored[(stored.trial < args.k) & stored.food.isin(args.foods)]
+    if args.actions:
+        chosen = chosen[chosen.action.isin(args.actions)]
+    jobs = [(r.trial_id, r.scene, r.food, r.action, r.seed) for r in chosen.itertuples()]
+    tic = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        again = {tid: (ok, reason) for tid, ok, reason in pool.map(_label, jobs, chunksize=2)}
+    print(f"{len(jobs)} trials re-simulated in {time.perf_counter() - tic:.0f} s")
+    chosen = chosen.assign(
+        new_success=[again[t][0] for t in chosen.trial_id],
+        new_reason=[again[t][1] for t in chosen.trial_id],
+    )
+    if args.out is not None:
+        chosen.to_parquet(args.out)
+    cells = chosen.groupby(["food", "action"]).agg(
+        n=("success", "size"), old=("success", "sum"), new=("new_success", "sum")
+    )
+    cells["delta"] = (cells.new - cells.old) / cells.n
+    changed = int((chosen.success != chosen.new_success).sum())
+    print(cells[cells.delta != 0].to_string() if changed else "no label changed")
+    print(f"changed labels: {changed} of {len(chosen)}\n")
+    table = success_table(stored)
+    delta = cells["delta"].to_dict()
+    for i in table.index[table.scene == "pooled"]:
+        key = (table.at[i, "food"], table.at[i, "action"])
+        if key in delta:
+            table.at[i, "rate"] = float(np.clip(table.at[i, "rate"] + delta[key], 0.0, 1.0))
+    print("projected (pooled cells only; per-scene cells are the stored ones):")
+    print("\n".join(compare_to_reference(table).summary_lines()))
+
+
+if __name__ == "__main__":
+    main()
