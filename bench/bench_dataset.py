@@ -69,13 +69,15 @@ def main() -> None:
     grid = DatasetGrid(foods=tuple(args.foods), trials=args.trials, master_seed=0)
     tmp = Path(tempfile.mkdtemp(prefix="bench_dataset_"))
     single = None if args.skip_single else _run(tmp / "pool1", grid, workers=1)
-    print(f"1 worker: {single} s", flush=True)
+    if single is not None:
+        print(f"1 worker: {single:.1f} s", flush=True)
     pairs = []
     for _ in range(max(1, args.repeat)):
         pool = _run(tmp / "pool2", grid, workers=2)
         ray_t = None if args.no_ray else _ray_run(tmp / "ray", grid)
         pairs.append((pool, ray_t))
-        print(f"round {len(pairs)}: pool {pool:.1f} s, Ray {ray_t} s", flush=True)
+        ray_text = "-" if ray_t is None else f"{ray_t:.1f} s"
+        print(f"round {len(pairs)}: pool {pool:.1f} s, Ray {ray_text}", flush=True)
     shutil.rmtree(tmp, ignore_errors=True)
     print(f"machine: {describe(('drake', 'ray'))}")
     print(
@@ -92,8 +94,8 @@ def main() -> None:
             speedup = f"{single / t:.2f}x" if single is not None else "-"
             print(f"| {i} | {name} | {t:.1f} | {grid.size / t:.2f} | {speedup} |")
     if single is not None:
-        best = statistics.median(p for p, _ in pairs)
-        print(f"\n2 workers / 1 worker (median pool round): {single / best:.2f}x")
+        pool_median = statistics.median(p for p, _ in pairs)
+        print(f"\n2 workers / 1 worker (median pool round): {single / pool_median:.2f}x")
     ratios = [r / p for p, r in pairs if r is not None]
     if ratios:
         listed = ", ".join(f"{r:.3f}" for r in ratios)

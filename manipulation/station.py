@@ -276,13 +276,16 @@ def build_station(
             plant, scene_graph, fork_body, food_body, food, options.skewer
         )
     plant.Finalize()
-    X_WO = plate_frame.CalcPoseInWorld(plant.CreateDefaultContext()) @ X_PO
+    X_WP = plate_frame.CalcPoseInWorld(plant.CreateDefaultContext())
+    X_WO = X_WP @ X_PO
     plant.SetDefaultFloatingBaseBodyPose(food_body, X_WO)
 
     adhesion = None
     if options.adhesion is not None:
-        adhesion = _add_adhesion(builder, plant, scene_graph, food_body, food, scene, plate_frame,
-                                 options.adhesion)  # fmt: skip
+        n_W = X_WP.rotation().matrix()[:, 2].copy()  # the plate's normal: the film pulls along it
+        adhesion = _add_adhesion(
+            builder, plant, scene_graph, food_body, food, n_W, options.adhesion
+        )
 
     command = builder.AddSystem(ArmCommand(len(joints), hold(np.array(arm_cfg.ready_positions))))
     command.set_name("arm_command")
@@ -322,13 +325,12 @@ def build_station(
     )
 
 
-def _add_adhesion(builder, plant, scene_graph, food_body, food, scene, plate_frame, config):
+def _add_adhesion(builder, plant, scene_graph, food_body, food, n_W, config):
     """The juice film between the food and the surfaces it can rest on (the plate's well,
-    the lettuce bed); None if the food is dry (wet_fraction 0)."""
+    the lettuce bed, both with unit normal ``n_W``); None if the food is dry."""
     if food.wet_fraction <= 0.0:
         return None
     inspector = scene_graph.model_inspector()
-    n_W = plate_frame.CalcPoseInWorld(plant.CreateDefaultContext()).rotation().matrix()[:, 2].copy()
     supports = {}
     for body_name, geometry_name, kind in (("plate", "well", "plate"), ("bed", "bed", "bed")):
         if not plant.HasBodyNamed(body_name):
