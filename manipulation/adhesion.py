@@ -3,22 +3,24 @@
 A freshly cut, juicy face lying on a glazed plate is held to it by the liquid film between
 them. Pulling the piece straight off has to break the whole film at once; lifting it by
 one edge (peeling) only has to open the film along a line, so it takes far less force.
-Hydroelastic contact gives the first for free once the film pulls on the contact patch: a
-piece tilted about one edge keeps only a sliver of patch, and the film's pull shrinks
-with it.
 
-Model: while the food's compliant geometry touches a support (the plate's well, the
-lettuce bed), the film pulls the food towards the support with
+Model: the film wets the part of the food's surface that faces a support (the plate's
+well, the lettuce bed) and lies within the film's reach of it, and pulls the food towards
+the support with
 
-    F = p_film * phi_food * phi_support * A,   p_film = 2 gamma / h
+    F = p_film * phi_food * phi_support * A_wet,   p_film = 2 gamma / h
 
-applied at the contact patch's centroid along the support's normal, with A the
-hydroelastic contact patch area, gamma the surface tension of the juice, h the film
-thickness, phi_food the food's wetted fraction (catalogue ``wet_fraction``) and
-phi_support the support's (``SUPPORT_WET_FRACTION``). A discrete-state LeafSystem latches
-the force from the contact results of the last plant step (one step of latency, which
-keeps the contact results -> applied force path free of an algebraic loop) and feeds it
-to the plant's applied-spatial-force input.
+applied at the wetted area's centroid along the support's normal (gamma: surface tension
+of the juice, h: film thickness, phi_food: the catalogue's ``wet_fraction``, phi_support:
+``SUPPORT_WET_FRACTION``). The reach is the film's thickness plus the stretch the film's own
+pull gives the piece, p_film * H / E (H the piece's height, E its modulus): a soft slice
+follows the plate where a rigid body would lift off it. The wetted area is a geometric
+quantity of the food's pose, sampled over its convex surface (:class:`FaceSamples`): it
+does not depend on how far Drake's hydroelastic contact lets the piece sink into the plate
+(micrometres), so a piece tilted by a fraction of a degree stays wetted, and one lifted by
+an edge is released progressively, as a peeled film is. A discrete-state LeafSystem latches
+the force from the food's pose at the start of each step and feeds it to the plant's
+applied-spatial-force input.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
-from pydrake.multibody.plant import ContactResults, ExternallyAppliedSpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
 
 
@@ -42,52 +44,122 @@ class AdhesionConfig:
     # Film thickness: a cut face is a layer of broken parenchyma cells, 50-200 um across,
     # so the juice film it leaves on a smooth plate is about one cell deep.
     film_thickness_m: float = 100e-6
+    # Spacing of the points that sample the food's surface for the wetted area.
+    sample_spacing_m: float = 0.002
+    # A surface element faces the support when its outward normal is within 60 degrees of
+    # the support's inward normal (flat faces rest at 0 degrees; the test only excludes
+    # the sides and top of a piece).
+    facing_cos: float = 0.5
 
     @property
     def film_pressure_pa(self) -> float:
         """Laplace pressure of the film with a fully wetting plate: 2 gamma / h."""
         return 2.0 * self.surface_tension_n_m / self.film_thickness_m
 
+    def reach_m(self, height_m: float, modulus_pa: float) -> float:
+        """How far from the support a face stays wetted: the film's thickness plus the
+        stretch p_film * H / E that the film's pull gives a piece of height H."""
+        return self.film_thickness_m + self.film_pressure_pa * height_m / modulus_pa
 
-# Fraction of a contact patch that a support wets. Glazed ceramic is smooth and wettable
+
+# Fraction of a wetted face that a support wets. Glazed ceramic is smooth and wettable
 # (contact angle of water ~ 0-20 deg); a bed of crumpled lettuce touches an item only
 # along its ridges, with air between them.
 SUPPORT_WET_FRACTION = {"plate": 1.0, "bed": 0.2}
 
 
-def _rotate_into_body(q_wxyz, v_W) -> tuple[float, float, float]:
-    """R_WB^T v_W for the body orientation given as a (not necessarily unit) quaternion
-    [w, x, y, z]: a world vector expressed in the body frame."""
+@dataclass(frozen=True)
+class FaceSamples:
+    """Points sampling a convex body's surface (body frame): position, outward normal and
+    the area each stands for."""
+
+    p_O: np.ndarray  # N x 3
+    n_O: np.ndarray  # N x 3, unit
+    area_m2: np.ndarray  # N
+
+    @classmethod
+    def of_convex(cls, points_O: np.ndarray, spacing_m: float) -> FaceSamples:
+        """Sample the convex hull of ``points_O``: each hull triangle is split into n x n
+        similar triangles (n from its longest edge and ``spacing_m``), one sample at each
+        small triangle's centroid."""
+        from scipy.spatial import ConvexHull
+
+        hull = ConvexHull(points_O)
+        ps, ns, areas = [], [], []
+        for simplex, equation in zip(hull.simplices, hull.equations, strict=True):
+            a, b, c = points_O[simplex]
+            longest = max(np.linalg.norm(b - a), np.linalg.norm(c - b), np.linalg.norm(a - c))
+            n = max(1, math.ceil(longest / spacing_m))
+            area = 0.5 * np.linalg.norm(np.cross(b - a, c - a)) / (n * n)
+            u, v = b - a, c - a
+            for i in range(n):
+                for j in range(n - i):
+                    # The upward small triangle (i, j) and, where it exists, the downward one.
+                    ps.append(a + ((i + 1 / 3) * u + (j + 1 / 3) * v) / n)
+                    if i + j < n - 1:
+                        ps.append(a + ((i + 2 / 3) * u + (j + 2 / 3) * v) / n)
+            count = n * n
+            ns.extend([equation[:3]] * count)
+            areas.extend([area] * count)
+        return cls(np.array(ps), np.array(ns), np.array(areas))
+
+    @property
+    def total_area_m2(self) -> float:
+        return float(self.area_m2.sum())
+
+
+@dataclass(frozen=True)
+class FilmSupport:
+    """A flat support the film can wet: its height above the plate frame P, its wet
+    fraction, and its footprint in P's x-y plane (a disc of ``radius_m`` or, if
+    ``half_size_m`` is given, a centred rectangle)."""
+
+    height_P_m: float
+    wet_fraction: float
+    radius_m: float | None = None
+    half_size_m: tuple[float, float] | None = None
+
+    def covers(self, xy_P: np.ndarray) -> np.ndarray:
+        """Which of the points (N x 2, plate frame) lie over the support."""
+        if self.half_size_m is not None:
+            hx, hy = self.half_size_m
+            return (np.abs(xy_P[:, 0]) <= hx) & (np.abs(xy_P[:, 1]) <= hy)
+        return xy_P[:, 0] ** 2 + xy_P[:, 1] ** 2 <= self.radius_m**2
+
+
+def _rotation(q_wxyz) -> np.ndarray:
+    """R_WB of the body orientation given as a (not necessarily unit) quaternion [w, x, y, z]."""
     w, x, y, z = (float(c) for c in q_wxyz)
     n = math.sqrt(w * w + x * x + y * y + z * z)
     w, x, y, z = w / n, x / n, y / n, z / n
-    a, b, c = v_W
-    # Columns of R_WB dotted with v_W.
-    return (
-        (1 - 2 * (y * y + z * z)) * a + 2 * (x * y + w * z) * b + 2 * (x * z - w * y) * c,
-        2 * (x * y - w * z) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z + w * x) * c,
-        2 * (x * z + w * y) * a + 2 * (y * z - w * x) * b + (1 - 2 * (x * x + y * y)) * c,
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
     )
 
 
 class WetAdhesion(LeafSystem):
-    """Latches the film's pull on the food from the last step's contact results."""
+    """Latches the film's pull on the food from its pose at the start of each step."""
 
-    def __init__(self, plant, food_body, food_geometry_id, supports: dict, food_fraction: float,
+    def __init__(self, plant, food_body, face: FaceSamples, X_WP, supports: list[FilmSupport],
+                 food_fraction: float, reach_m: float,
                  config: AdhesionConfig = AdhesionConfig()):  # fmt: skip
-        """``supports``: support GeometryId -> (wet fraction, unit normal n_W out of it)."""
+        """``X_WP``: the plate frame (its z is the supports' normal); ``reach_m``: how far
+        from a support a face stays wetted (:meth:`AdhesionConfig.reach_m`)."""
         super().__init__()
         self._body_index = food_body.index()
-        self._food_id = food_geometry_id
-        self._supports = {
-            gid: (float(frac) * float(food_fraction), tuple(float(c) for c in n_W))
-            for gid, (frac, n_W) in supports.items()
-            if frac * food_fraction > 0.0
-        }
+        self._face = face
+        self._R_PW = np.array(X_WP.rotation().matrix()).T
+        self._p_WP = np.array(X_WP.translation())
+        self._n_W = np.array(X_WP.rotation().matrix()[:, 2])
+        self._supports = [s for s in supports if s.wet_fraction * food_fraction > 0.0]
+        self._food_fraction = float(food_fraction)
+        self._reach = float(reach_m)
         self._pressure = config.film_pressure_pa
-        self._contacts = self.DeclareAbstractInputPort(
-            "contact_results", AbstractValue.Make(ContactResults())
-        )
+        self._facing_cos = config.facing_cos
         # The food's own state [quaternion wxyz, p_WBo, velocities]: a 13-vector is far
         # cheaper to evaluate from Python than the pose list of every body.
         self._food_state = self.DeclareVectorInputPort(
@@ -107,36 +179,30 @@ class WetAdhesion(LeafSystem):
         """The film's current pull on the food (world frame), N."""
         return np.array(context.get_discrete_state(self._state).get_value()[:3])
 
+    def wetted(self, q_wxyz, p_WO) -> tuple[np.ndarray, np.ndarray]:
+        """(wet fraction of each surface sample, 0 where dry) at the food pose (q, p_WO)."""
+        face = self._face
+        R_PO = self._R_PW @ _rotation(q_wxyz)
+        p_PO = self._R_PW @ (np.asarray(p_WO, dtype=float) - self._p_WP)
+        p_P = face.p_O @ R_PO.T + p_PO
+        facing = face.n_O @ R_PO[2] <= -self._facing_cos
+        fraction = np.zeros(len(face.area_m2))
+        for support in self._supports:
+            gap = p_P[:, 2] - support.height_P_m
+            wet = facing & (gap <= self._reach) & support.covers(p_P[:, :2])
+            fraction = np.where(wet, np.maximum(fraction, support.wet_fraction), fraction)
+        return fraction * self._food_fraction, p_P
+
     def _update(self, context, discrete_state) -> None:
-        # Scalar arithmetic: this runs every step, and numpy's per-call overhead on
-        # 3-vectors would dominate it.
-        results = self._contacts.Eval(context)
-        fx = fy = fz = cx = cy = cz = weight = 0.0
-        for i in range(results.num_hydroelastic_contacts()):
-            surface = results.hydroelastic_contact_info(i).contact_surface()
-            id_M, id_N = surface.id_M(), surface.id_N()
-            if id_M == self._food_id:
-                support = self._supports.get(id_N)
-            elif id_N == self._food_id:
-                support = self._supports.get(id_M)
-            else:
-                continue
-            if support is None:
-                continue
-            fraction, n_W = support
-            f = self._pressure * fraction * surface.total_area()
-            fx, fy, fz = fx - f * n_W[0], fy - f * n_W[1], fz - f * n_W[2]
-            c = surface.centroid()
-            cx, cy, cz = cx + f * c[0], cy + f * c[1], cz + f * c[2]
-            weight += f
-        p_BoBq_B = (0.0, 0.0, 0.0)
-        if weight > 0.0:
-            q = self._food_state.Eval(context)
-            p_BoBq_B = _rotate_into_body(q[:4], (cx / weight - q[4], cy / weight - q[5],
-                                                 cz / weight - q[6]))  # fmt: skip
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.array((fx, fy, fz, *p_BoBq_B))
-        )
+        q = self._food_state.Eval(context)
+        fraction, _ = self.wetted(q[:4], q[4:7])
+        weights = fraction * self._face.area_m2
+        total = float(weights.sum())
+        value = np.zeros(6)
+        if total > 0.0:
+            value[:3] = -self._pressure * total * self._n_W
+            value[3:] = weights @ self._face.p_O / total  # centroid of the wetted area, O
+        discrete_state.get_mutable_vector(self._state).SetFromVector(value)
 
     def _output(self, context, output) -> None:
         x = context.get_discrete_state(self._state).get_value()

@@ -35,7 +35,13 @@ from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
-from manipulation.adhesion import SUPPORT_WET_FRACTION, AdhesionConfig, WetAdhesion
+from manipulation.adhesion import (
+    SUPPORT_WET_FRACTION,
+    AdhesionConfig,
+    FaceSamples,
+    FilmSupport,
+    WetAdhesion,
+)
 from manipulation.arm import ArmCommand, ArmConfig, GravityFeedforward, hold
 from manipulation.assets import make_parser
 from manipulation.foods import FoodInstance
@@ -282,10 +288,7 @@ def build_station(
 
     adhesion = None
     if options.adhesion is not None:
-        n_W = X_WP.rotation().matrix()[:, 2].copy()  # the plate's normal: the film pulls along it
-        adhesion = _add_adhesion(
-            builder, plant, scene_graph, food_body, food, n_W, options.adhesion
-        )
+        adhesion = _add_adhesion(builder, plant, food_body, food, scene, X_WP, options.adhesion)
 
     command = builder.AddSystem(ArmCommand(len(joints), hold(np.array(arm_cfg.ready_positions))))
     command.set_name("arm_command")
@@ -325,27 +328,25 @@ def build_station(
     )
 
 
-def _add_adhesion(builder, plant, scene_graph, food_body, food, n_W, config):
-    """The juice film between the food and the surfaces it can rest on (the plate's well,
-    the lettuce bed, both with unit normal ``n_W``); None if the food is dry."""
+def _add_adhesion(builder, plant, food_body, food, scene, X_WP, config):
+    """The juice film between the food and the surfaces it can rest on (the plate's well;
+    the lettuce bed, where there is one); None if the food is dry."""
+    from manipulation.scene_spec import PLATE_WELL_RADIUS_M
+
     if food.wet_fraction <= 0.0:
         return None
-    inspector = scene_graph.model_inspector()
-    supports = {}
-    for body_name, geometry_name, kind in (("plate", "well", "plate"), ("bed", "bed", "bed")):
-        if not plant.HasBodyNamed(body_name):
-            continue
-        for gid in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(body_name)):
-            if inspector.GetName(gid).split("::")[-1] == geometry_name:
-                supports[gid] = (SUPPORT_WET_FRACTION[kind], n_W)
-    food_id = plant.GetCollisionGeometriesForBody(food_body)[0]
+    supports = [FilmSupport(0.0, SUPPORT_WET_FRACTION["plate"], radius_m=PLATE_WELL_RADIUS_M)]
+    if scene.bed is not None:
+        x, y, z = scene.bed.size_m
+        supports.append(FilmSupport(z, SUPPORT_WET_FRACTION["bed"], half_size_m=(x / 2, y / 2)))
+    face = FaceSamples.of_convex(food.surface_points(), config.sample_spacing_m)
+    reach = config.reach_m(food.min_extent_m(), food.hydroelastic_modulus_pa)
     system = builder.AddSystem(
-        WetAdhesion(plant, food_body, food_id, supports, food.wet_fraction, config)
+        WetAdhesion(plant, food_body, face, X_WP, supports, food.wet_fraction, reach, config)
     )
     system.set_name("wet_adhesion")
-    builder.Connect(plant.get_contact_results_output_port(), system.get_input_port(0))
     builder.Connect(
-        plant.get_state_output_port(food_body.model_instance()), system.get_input_port(1)
+        plant.get_state_output_port(food_body.model_instance()), system.get_input_port(0)
     )
     builder.Connect(system.get_output_port(0), plant.get_applied_spatial_force_input_port())
     return system
