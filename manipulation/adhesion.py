@@ -70,38 +70,50 @@ SUPPORT_WET_FRACTION = {"plate": 1.0, "bed": 0.2}
 
 @dataclass(frozen=True)
 class FaceSamples:
-    """Points sampling a convex body's surface (body frame): position, outward normal and
-    the area each stands for."""
+    """Points sampling a convex body's surface (body frame): position, the facet each lies
+    on, and the area each stands for; with the facets' outward normals."""
 
     p_O: np.ndarray  # N x 3
-    n_O: np.ndarray  # N x 3, unit
+    facet: np.ndarray  # N, index into facet_normals_O
     area_m2: np.ndarray  # N
+    facet_normals_O: np.ndarray  # F x 3, unit, outward
 
     @classmethod
     def of_convex(cls, points_O: np.ndarray, spacing_m: float) -> FaceSamples:
-        """Sample the convex hull of ``points_O``: each hull triangle is split into n x n
-        similar triangles (n from its longest edge and ``spacing_m``), one sample at each
-        small triangle's centroid."""
+        """Sample the convex hull of ``points_O`` about every ``spacing_m``: on each hull
+        triangle, the centres of a grid along its two shorter edges that fall inside it,
+        sharing the triangle's area equally (slivers get few samples, not n^2)."""
         from scipy.spatial import ConvexHull
 
         hull = ConvexHull(points_O)
-        ps, ns, areas = [], [], []
-        for simplex, equation in zip(hull.simplices, hull.equations, strict=True):
-            a, b, c = points_O[simplex]
-            longest = max(np.linalg.norm(b - a), np.linalg.norm(c - b), np.linalg.norm(a - c))
-            n = max(1, math.ceil(longest / spacing_m))
-            area = 0.5 * np.linalg.norm(np.cross(b - a, c - a)) / (n * n)
-            u, v = b - a, c - a
-            for i in range(n):
-                for j in range(n - i):
-                    # The upward small triangle (i, j) and, where it exists, the downward one.
-                    ps.append(a + ((i + 1 / 3) * u + (j + 1 / 3) * v) / n)
-                    if i + j < n - 1:
-                        ps.append(a + ((i + 2 / 3) * u + (j + 2 / 3) * v) / n)
-            count = n * n
-            ns.extend([equation[:3]] * count)
-            areas.extend([area] * count)
-        return cls(np.array(ps), np.array(ns), np.array(areas))
+        ps, facets, areas = [], [], []
+        for k, simplex in enumerate(hull.simplices):
+            corners = points_O[simplex]
+            # Start at the corner opposite the longest edge: u, v are the shorter edges.
+            edges = [np.linalg.norm(corners[(i + 2) % 3] - corners[(i + 1) % 3]) for i in range(3)]
+            i = int(np.argmax(edges))
+            a = corners[i]
+            u, v = corners[(i + 1) % 3] - a, corners[(i + 2) % 3] - a
+            n_u = max(1, math.ceil(np.linalg.norm(u) / spacing_m))
+            n_v = max(1, math.ceil(np.linalg.norm(v) / spacing_m))
+            s, t = np.meshgrid((np.arange(n_u) + 0.5) / n_u, (np.arange(n_v) + 0.5) / n_v)
+            inside = (s + t <= 1.0).ravel()
+            if not inside.any():  # a tiny triangle: its centroid
+                st_in = np.array([[1 / 3, 1 / 3]])
+            else:
+                st_in = np.column_stack([s.ravel()[inside], t.ravel()[inside]])
+            ps.append(a + st_in[:, :1] * u + st_in[:, 1:] * v)
+            area = 0.5 * np.linalg.norm(np.cross(u, v))
+            facets.append(np.full(len(st_in), k))
+            areas.append(np.full(len(st_in), area / len(st_in)))
+        return cls(
+            np.vstack(ps), np.concatenate(facets), np.concatenate(areas), hull.equations[:, :3]
+        )
+
+    @property
+    def n_O(self) -> np.ndarray:
+        """Each sample's outward normal (N x 3)."""
+        return self.facet_normals_O[self.facet]
 
     @property
     def total_area_m2(self) -> float:
@@ -180,28 +192,32 @@ class WetAdhesion(LeafSystem):
         return np.array(context.get_discrete_state(self._state).get_value()[:3])
 
     def wetted(self, q_wxyz, p_WO) -> tuple[np.ndarray, np.ndarray]:
-        """(wet fraction of each surface sample, 0 where dry) at the food pose (q, p_WO)."""
+        """(indices of the wetted surface samples, their wetted fractions) at the food pose
+        (quaternion wxyz, p_WO)."""
         face = self._face
         R_PO = self._R_PW @ _rotation(q_wxyz)
+        facing = face.facet_normals_O @ R_PO[2] <= -self._facing_cos
+        candidates = np.flatnonzero(facing[face.facet])
+        if candidates.size == 0:
+            return candidates, np.zeros(0)
         p_PO = self._R_PW @ (np.asarray(p_WO, dtype=float) - self._p_WP)
-        p_P = face.p_O @ R_PO.T + p_PO
-        facing = face.n_O @ R_PO[2] <= -self._facing_cos
-        fraction = np.zeros(len(face.area_m2))
+        p_P = face.p_O[candidates] @ R_PO.T + p_PO
+        fraction = np.zeros(candidates.size)
         for support in self._supports:
-            gap = p_P[:, 2] - support.height_P_m
-            wet = facing & (gap <= self._reach) & support.covers(p_P[:, :2])
+            wet = (p_P[:, 2] - support.height_P_m <= self._reach) & support.covers(p_P[:, :2])
             fraction = np.where(wet, np.maximum(fraction, support.wet_fraction), fraction)
-        return fraction * self._food_fraction, p_P
+        keep = fraction > 0.0
+        return candidates[keep], fraction[keep] * self._food_fraction
 
     def _update(self, context, discrete_state) -> None:
         q = self._food_state.Eval(context)
-        fraction, _ = self.wetted(q[:4], q[4:7])
-        weights = fraction * self._face.area_m2
-        total = float(weights.sum())
+        index, fraction = self.wetted(q[:4], q[4:7])
         value = np.zeros(6)
-        if total > 0.0:
+        if index.size:
+            weights = fraction * self._face.area_m2[index]
+            total = float(weights.sum())
             value[:3] = -self._pressure * total * self._n_W
-            value[3:] = weights @ self._face.p_O / total  # centroid of the wetted area, O
+            value[3:] = weights @ self._face.p_O[index] / total  # wetted centroid, frame O
         discrete_state.get_mutable_vector(self._state).SetFromVector(value)
 
     def _output(self, context, output) -> None:

@@ -28,6 +28,7 @@ class RestReport:
     simulated_s: float
     settle_drift_mm: float  # food motion over the last ``window_s``
     min_clearance_mm: float  # lowest point of the food above the surface it rests on
+    max_rise_mm: float  # how far the food's lowest point rose above its start, worst
     tip_error_mm: float  # tine tip distance from its ready position, worst over the run
     food_touches_plate: bool  # a hydroelastic surface between food and plate (or bed)
     contacts: tuple[str, ...]
@@ -72,6 +73,9 @@ def simulate_rest(
     tip_error = 0.0
     min_clearance = np.inf
     p_start = None
+    X_WO = station.food_body.EvalPoseInWorld(plant_context)
+    lowest_start = float(np.min((X_WO.rotation().matrix() @ points_O.T)[2] + X_WO.translation()[2]))
+    max_rise = 0.0
     n_steps = max(1, int(round(duration_s / 0.05)))
     for k in range(1, n_steps + 1):
         t = duration_s * k / n_steps
@@ -80,6 +84,7 @@ def simulate_rest(
         p_WT = tip.CalcPoseInWorld(plant_context).translation()
         tip_error = max(tip_error, float(np.linalg.norm(p_WT - p_WT_ready)))
         lowest = float(np.min((X_WO.rotation().matrix() @ points_O.T)[2] + X_WO.translation()[2]))
+        max_rise = max(max_rise, lowest - lowest_start)
         if t >= duration_s - window_s - 1e-9:
             min_clearance = min(min_clearance, lowest - surface_z)
             if p_start is None:
@@ -98,6 +103,7 @@ def simulate_rest(
         simulated_s=duration_s,
         settle_drift_mm=1000 * drift,
         min_clearance_mm=1000 * float(min_clearance),
+        max_rise_mm=1000 * max_rise,
         tip_error_mm=1000 * tip_error,
         food_touches_plate=on_support,
         contacts=tuple(sorted({f"{p.a}|{p.b}|{p.kind}" for p in pairs})),

@@ -18,6 +18,12 @@ from manipulation.assets import scenes_dir
 from manipulation.errors import ConfigError, unknown_name
 
 PLATE_WELL_RADIUS_M = 0.105  # inner face of the rim: models/tools/generate_plate.py
+# A food released "just touching" (drop height 0) starts this far into its support, so that
+# the contact exists from the first step. Released exactly touching, it falls a whole 5 ms
+# step (0.25 mm) into the plate before SAP sees the contact, and a light, wide leaf slab
+# (0.5 g on 20 cm^2) is then thrown off the plate: 115 of 144 leaf trials were, before this
+# (docs/physics.md, "Placement"). Its weight alone sinks it ~0.1 um.
+CONTACT_START_DEPTH_M = 1e-6
 CONTACT_APPROXIMATIONS = ("sap", "lagged", "similar")
 CONTACT_MODELS = ("hydroelastic", "hydroelastic_with_fallback")
 
@@ -283,7 +289,8 @@ def sample_food_pose(scene: SceneSpec, food, rng: np.random.Generator):
     ``jitter_m``, uniform yaw. Wall scene: uniform yaw, then the food is slid outwards
     along a sampled direction until its footprint is ``gap_m`` from the rim's inner face
     (the rim is treated as the circle through its segments' inner faces).
-    The food starts ``drop_height_m`` above resting height on the plate (or bed).
+    The food starts ``drop_height_m`` above resting height on the plate (or bed); at drop
+    height 0 it starts CONTACT_START_DEPTH_M into it, in contact from the first step.
     """
     from pydrake.math import RigidTransform, RotationMatrix
 
@@ -304,5 +311,6 @@ def sample_food_pose(scene: SceneSpec, food, rng: np.random.Generator):
         pu = pts @ u
         s = float(np.min(-pu + np.sqrt(pu**2 - np.sum(pts**2, axis=1) + radius**2)))
         xy = s * u
-    z = food_surface_height_m(scene) + food.half_height_m() + p.drop_height_m
+    lift = p.drop_height_m if p.drop_height_m > 0 else -CONTACT_START_DEPTH_M
+    z = food_surface_height_m(scene) + food.half_height_m() + lift
     return RigidTransform(R_PO, [float(xy[0]), float(xy[1]), z])

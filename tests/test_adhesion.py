@@ -87,8 +87,8 @@ def _film_on_plate(food: str, seed: int = 0):
 
 def _wetted_area(piece, film, support_z: float, X_WO: RigidTransform) -> float:
     q = X_WO.rotation().ToQuaternion()
-    fraction, _ = film.wetted([q.w(), q.x(), q.y(), q.z()], X_WO.translation())
-    return float(fraction @ film._face.area_m2) / piece.wet_fraction
+    index, fraction = film.wetted([q.w(), q.x(), q.y(), q.z()], X_WO.translation())
+    return float(fraction @ film._face.area_m2[index]) / piece.wet_fraction
 
 
 def test_the_film_reaches_across_its_thickness_plus_the_stretch_its_pull_gives():

@@ -22,6 +22,20 @@ def test_food_settles_with_contact_and_arm_holds_pose(scene, food):
     assert report.min_clearance_mm > -1.5, report
     assert report.food_touches_plate, report.contacts
     assert report.tip_error_mm < 1.0, report
+    assert report.max_rise_mm < 0.5, report  # nothing lifts it: it must not jump
+
+
+LEAVES = [f for f in FOODS if get_food(f).shape == "leaf"]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+@pytest.mark.parametrize("scene", ["isolated", "wall"])
+@pytest.mark.parametrize("food", LEAVES)
+def test_a_light_leaf_released_on_the_plate_stays_on_it(food, scene, seed):
+    """A 0.5 g slab of 20 cm^2 is the stiffest contact per unit mass in the catalogue;
+    released exactly touching, SAP at 5 ms threw most of them off the plate."""
+    report = simulate_rest(scene, food, seed=seed, duration_s=0.5, window_s=0.2)
+    assert report.max_rise_mm < 0.5, report
 
 
 def press_tines(station, depth_max_m=0.005, speed_m_s=0.01):

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from manipulation.errors import ConfigError
 from manipulation.foods import food_names, get_food, sample_food
 from manipulation.scene_spec import (
+    CONTACT_START_DEPTH_M,
     PLATE_WELL_RADIUS_M,
     load_scene,
     sample_food_pose,
@@ -116,7 +117,9 @@ def test_food_pose_lies_within_the_scene(seed, food, scene):
     radial = np.linalg.norm(pts_P[:, :2], axis=1)
     assert radial.max() <= PLATE_WELL_RADIUS_M + 1e-9  # inside the rim
     support = spec.bed.size_m[2] if spec.bed else 0.0
-    assert pts_P[:, 2].min() == pytest.approx(support + spec.placement.drop_height_m, abs=1e-9)
+    drop = spec.placement.drop_height_m
+    start = drop if drop > 0 else -CONTACT_START_DEPTH_M  # just in contact
+    assert pts_P[:, 2].min() == pytest.approx(support + start, abs=1e-9)
     if spec.wall is not None:  # touching the rim up to the configured gap
         assert radial.max() == pytest.approx(PLATE_WELL_RADIUS_M - spec.wall.gap_m, abs=2e-4)
     else:
