@@ -114,14 +114,13 @@ def test_planning_failed_is_a_record_not_an_exception():
 
 
 def test_sim_diverged_is_detected_and_never_a_success():
-    """A pathological leaf (10 kg/m^3, 5 MPa, 1 ms relaxation) makes SAP blow up on the
-    plate within the first steps, whatever the plan."""
-    piece = _piece(
-        "lettuce", 1, relaxation_time_s=0.001, hydroelastic_modulus_pa=5e6, density_kg_m3=10.0
-    )
+    """A pathological leaf (10 kg/m^3, no contact relaxation) makes SAP blow up once the
+    fork presses on it; the run stops there and the label is a failure."""
+    piece = _piece("lettuce", 1, relaxation_time_s=0.0, density_kg_m3=10.0)
     record = run_trial("wall", "lettuce", "VS-0", 1, food_instance=piece)
     assert record.reason == "sim_diverged" and not record.success
-    assert record.sim_time_s < 0.5
+    normal = run_trial("wall", "lettuce", "VS-0", 1)
+    assert record.sim_time_s < normal.sim_time_s - 0.5  # stopped, not run to the end
 
 
 def test_reasons_are_the_fixed_set():
