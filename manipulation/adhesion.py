@@ -187,6 +187,16 @@ class WetAdhesion(LeafSystem):
             prerequisites_of_calc={self.xd_ticket()},
         )
 
+    @property
+    def face(self) -> FaceSamples:
+        """The samples of the food's surface the film is evaluated on."""
+        return self._face
+
+    @property
+    def reach_m(self) -> float:
+        """How far from a support the food's surface stays wetted."""
+        return self._reach
+
     def force_W(self, context) -> np.ndarray:
         """The film's current pull on the food (world frame), N."""
         return np.array(context.get_discrete_state(self._state).get_value()[:3])

@@ -88,7 +88,7 @@ def _film_on_plate(food: str, seed: int = 0):
 def _wetted_area(piece, film, support_z: float, X_WO: RigidTransform) -> float:
     q = X_WO.rotation().ToQuaternion()
     index, fraction = film.wetted([q.w(), q.x(), q.y(), q.z()], X_WO.translation())
-    return float(fraction @ film._face.area_m2[index]) / piece.wet_fraction
+    return float(fraction @ film.face.area_m2[index]) / piece.wet_fraction
 
 
 def test_the_film_reaches_across_its_thickness_plus_the_stretch_its_pull_gives():
@@ -105,7 +105,7 @@ def test_a_cube_tilted_about_an_edge_stays_wetted_along_a_strip_of_reach_over_an
     the reach, width reach / sin(theta). Lifted by more than the reach: nothing."""
     piece, film, z = _film_on_plate("cantaloupe")
     x, y, h = piece.dims_m
-    reach = film._reach
+    reach = film.reach_m
     rest = RigidTransform([0.0, -0.4, z + h / 2])
     assert _wetted_area(piece, film, z, rest) == pytest.approx(x * y, rel=1e-9)
     lifted = RigidTransform([0.0, -0.4, z + h / 2 + 1.01 * reach])
