@@ -38,6 +38,11 @@ class RestReport:
         return asdict(self)
 
 
+def _lowest_z(X_WO, points_O) -> float:
+    """World height of the lowest of the food's surface points at pose X_WO."""
+    return float(np.min((X_WO.rotation().matrix() @ points_O.T)[2] + X_WO.translation()[2]))
+
+
 def simulate_rest(
     scene_name: str,
     food_name: str,
@@ -73,8 +78,7 @@ def simulate_rest(
     tip_error = 0.0
     min_clearance = np.inf
     p_start = None
-    X_WO = station.food_body.EvalPoseInWorld(plant_context)
-    lowest_start = float(np.min((X_WO.rotation().matrix() @ points_O.T)[2] + X_WO.translation()[2]))
+    lowest_start = _lowest_z(station.food_body.EvalPoseInWorld(plant_context), points_O)
     max_rise = 0.0
     n_steps = max(1, int(round(duration_s / 0.05)))
     for k in range(1, n_steps + 1):
@@ -83,7 +87,7 @@ def simulate_rest(
         X_WO = station.food_body.EvalPoseInWorld(plant_context)
         p_WT = tip.CalcPoseInWorld(plant_context).translation()
         tip_error = max(tip_error, float(np.linalg.norm(p_WT - p_WT_ready)))
-        lowest = float(np.min((X_WO.rotation().matrix() @ points_O.T)[2] + X_WO.translation()[2]))
+        lowest = _lowest_z(X_WO, points_O)
         max_rise = max(max_rise, lowest - lowest_start)
         if t >= duration_s - window_s - 1e-9:
             min_clearance = min(min_clearance, lowest - surface_z)

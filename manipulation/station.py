@@ -45,7 +45,7 @@ from manipulation.adhesion import (
 from manipulation.arm import ArmCommand, ArmConfig, GravityFeedforward, hold
 from manipulation.assets import make_parser
 from manipulation.foods import FoodInstance
-from manipulation.scene_spec import SceneSpec
+from manipulation.scene_spec import PLATE_WELL_RADIUS_M, SceneSpec
 from manipulation.skewer import SkewerConfig, SkewerModel
 
 RENDERER = "vtk"
@@ -331,8 +331,6 @@ def build_station(
 def _add_adhesion(builder, plant, food_body, food, scene, X_WP, config):
     """The juice film between the food and the surfaces it can rest on (the plate's well;
     the lettuce bed, where there is one); None if the food is dry."""
-    from manipulation.scene_spec import PLATE_WELL_RADIUS_M
-
     if food.wet_fraction <= 0.0:
         return None
     supports = [FilmSupport(0.0, SUPPORT_WET_FRACTION["plate"], radius_m=PLATE_WELL_RADIUS_M)]
