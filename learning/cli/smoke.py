@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from manipulation.rest import simulate_rest
 
     header = (
-        f"{'scene':9} {'food':14} {'drift_mm':>8} {'clear_mm':>8} {'tip_mm':>7} "
+        f"{'scene':9} {'food':14} {'drift_mm':>8} {'clear_mm':>8} {'rise_mm':>7} {'tip_mm':>7} "
         f"{'contact':>7} {'build_s':>7} {'s/sim_s':>7}"
     )
     if not args.json:
@@ -62,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
             else:
                 print(
                     f"{scene:9} {food:14} {report.settle_drift_mm:8.3f} "
-                    f"{report.min_clearance_mm:8.2f} {report.tip_error_mm:7.3f} "
+                    f"{report.min_clearance_mm:8.2f} {report.max_rise_mm:7.3f} "
+                    f"{report.tip_error_mm:7.3f} "
                     f"{'yes' if report.food_touches_plate else 'NO':>7} "
                     f"{report.build_time_s:7.3f} {report.sim_time_s / report.simulated_s:7.3f}"
                 )
