@@ -166,7 +166,7 @@ class WetAdhesion(LeafSystem):
         self._face = face
         self._R_PW = np.array(X_WP.rotation().matrix()).T
         self._p_WP = np.array(X_WP.translation())
-        self._n_W = np.array(X_WP.rotation().matrix()[:, 2])
+        self._n_W = self._R_PW[2]  # the plate's normal, in W
         self._supports = [s for s in supports if s.wet_fraction * food_fraction > 0.0]
         self._food_fraction = float(food_fraction)
         self._reach = float(reach_m)

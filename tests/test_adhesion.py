@@ -85,7 +85,7 @@ def _film_on_plate(food: str, seed: int = 0):
     return piece, station.adhesion, station.support_height_m()
 
 
-def _wetted_area(piece, film, support_z: float, X_WO: RigidTransform) -> float:
+def _wetted_area(piece, film, X_WO: RigidTransform) -> float:
     q = X_WO.rotation().ToQuaternion()
     index, fraction = film.wetted([q.w(), q.x(), q.y(), q.z()], X_WO.translation())
     return float(fraction @ film.face.area_m2[index]) / piece.wet_fraction
@@ -93,10 +93,9 @@ def _wetted_area(piece, film, support_z: float, X_WO: RigidTransform) -> float:
 
 def test_the_film_reaches_across_its_thickness_plus_the_stretch_its_pull_gives():
     config = AdhesionConfig()
-    piece, _, _ = _film_on_plate("banana")
-    reach = config.reach_m(piece.min_extent_m(), piece.hydroelastic_modulus_pa)
+    piece, film, _ = _film_on_plate("banana")
     stretch = config.film_pressure_pa * piece.min_extent_m() / piece.hydroelastic_modulus_pa
-    assert reach == pytest.approx(config.film_thickness_m + stretch)
+    assert film.reach_m == pytest.approx(config.film_thickness_m + stretch)
     assert 0.05e-3 < stretch < 0.2e-3  # a soft slice (E ~ 0.2 MPa) follows the plate
 
 
@@ -107,16 +106,16 @@ def test_a_cube_tilted_about_an_edge_stays_wetted_along_a_strip_of_reach_over_an
     x, y, h = piece.dims_m
     reach = film.reach_m
     rest = RigidTransform([0.0, -0.4, z + h / 2])
-    assert _wetted_area(piece, film, z, rest) == pytest.approx(x * y, rel=1e-9)
+    assert _wetted_area(piece, film, rest) == pytest.approx(x * y, rel=1e-9)
     lifted = RigidTransform([0.0, -0.4, z + h / 2 + 1.01 * reach])
-    assert _wetted_area(piece, film, z, lifted) == 0.0
+    assert _wetted_area(piece, film, lifted) == 0.0
     for theta in (0.005, 0.01, 0.02):
         # Rotate about the bottom edge at x = -x/2 (the body's y axis through that edge).
         X_EO = RigidTransform([x / 2, 0.0, h / 2])
         X_WE = RigidTransform(RollPitchYaw(0.0, -theta, 0.0), [-x / 2, -0.4, z])
         strip = min(reach / np.sin(theta), x) * y
         spacing = AdhesionConfig().sample_spacing_m
-        area = _wetted_area(piece, film, z, X_WE @ X_EO)
+        area = _wetted_area(piece, film, X_WE @ X_EO)
         assert area == pytest.approx(strip, abs=2 * spacing * y)
 
 
