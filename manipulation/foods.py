@@ -40,6 +40,9 @@ RANGE_FIELDS = {
     "wet_fraction": (0.0, 1.0),
 }
 SIZE_LIMITS_M = (0.001, 0.2)
+# A leaf's lamina thickness (m): required for shape leaf, and only there; drawn after every
+# other field, so that adding it left the other foods' draws unchanged (sample_food).
+LAMINA_LIMITS_M = (5e-5, 2e-3)
 
 # Largest hydroelastic pressure gradient E / (h/2) a food's contact may have, Pa/m (h: the
 # food's smallest extent). Drake's SAP solver at 5 ms steps diverged for thin, stiff,
@@ -69,6 +72,7 @@ class FoodSpec:
     relaxation_time_s: float
     color_rgba: tuple[float, float, float, float]
     mesh: str | None = None
+    lamina_thickness_m: tuple[float, float] | None = None  # leaves only
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,7 @@ class FoodInstance:
     relaxation_time_s: float
     color_rgba: tuple[float, float, float, float]
     mesh_path: str | None = None
+    lamina_thickness_m: float | None = None  # leaves only: the real lamina in the slab
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
@@ -177,7 +182,11 @@ class FoodInstance:
             "shear_strength_pa": self.shear_strength_pa,
             "tear_strength_pa": self.tear_strength_pa,
             "wet_fraction": self.wet_fraction,
-        }
+        } | (
+            {}
+            if self.lamina_thickness_m is None
+            else {"lamina_thickness_m": self.lamina_thickness_m}
+        )
 
 
 PRISM_SIDES = 20
@@ -292,6 +301,10 @@ def parse_food(name: str, raw: dict) -> FoodSpec:
         raise ConfigError(f"foods.{name}.has_major_axis", raw["has_major_axis"], "true or false")
     if not isinstance(raw["index"], int) or raw["index"] < 0:
         raise ConfigError(f"foods.{name}.index", raw["index"], "a non-negative integer")
+    lamina = raw.get("lamina_thickness_m")
+    if (lamina is None) == (shape == "leaf"):
+        needed = "a [lo, hi] thickness (required for a leaf)" if shape == "leaf" else "absent"
+        raise ConfigError(f"foods.{name}.lamina_thickness_m", lamina, f"{needed}; shape is {shape}")
     return FoodSpec(
         name=name,
         index=raw["index"],
@@ -302,6 +315,9 @@ def parse_food(name: str, raw: dict) -> FoodSpec:
         dissipation_s=float(diss),
         relaxation_time_s=float(relax),
         color_rgba=tuple(float(c) for c in color),
+        lamina_thickness_m=(
+            None if lamina is None else _range(name, "lamina_thickness_m", lamina, LAMINA_LIMITS_M)
+        ),
         **{k: _range(name, k, raw[k], lim) for k, lim in RANGE_FIELDS.items()},
     )
 
@@ -352,6 +368,8 @@ def sample_food(spec: FoodSpec, rng: np.random.Generator) -> FoodInstance:
 
     dims = tuple(draw(spec.size_m[k]) for k in SHAPE_SIZE_KEYS[spec.shape])
     values = {k: draw(getattr(spec, k)) for k in RANGE_FIELDS}
+    if spec.lamina_thickness_m is not None:
+        values["lamina_thickness_m"] = draw(spec.lamina_thickness_m)
     mesh_path = str(models_dir() / MESHES[spec.mesh]) if spec.mesh else None
     return FoodInstance(
         name=spec.name,

@@ -37,6 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from manipulation.backing import Backing, punch_radius_m
+
 FREE, INSIDE, RELEASED = "free", "inside", "released"
 
 
@@ -114,8 +116,9 @@ class TineState:
 
 @dataclass(frozen=True)
 class SkewerEvent:
-    """A change of a tine's state: puncture, slipped_off, tore_off or split (the entering
-    tine split the tissue between it and the surface: a tear at entry)."""
+    """A change of a tine's state: puncture, slipped_off, tore_off, split (the entering
+    tine split the tissue between it and the surface: a tear at entry) or pinned (it
+    pressed a leaf onto a support that does not yield, without piercing it)."""
 
     time_s: float
     tine: str
@@ -234,6 +237,10 @@ class SkewerModel:
         self._hull = None
         self._width_axes_F: dict[str, np.ndarray] = {}  # each tine's width direction in F
         self._rods: dict[str, list] = {}  # each tine's rod directions (fixed in F)
+        # A leaf is a lamina: only that thickness of tissue holds and bears on a tine, and
+        # it is pierced only where its support yields (manipulation/backing.py).
+        self.lamina_m: float | None = food.lamina_thickness_m if food.shape == "leaf" else None
+        self.backing: Backing | None = None  # None: whatever is under the food yields
 
     @classmethod
     def add_to_plant(cls, plant, scene_graph, fork_body, food_body, food, config=SkewerConfig()):
@@ -337,7 +344,11 @@ class SkewerModel:
                     if tine.entry_O is None:
                         tine.entry_O = kin.to_food(tip_W)
                     tine.depth_m = float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
-                    if float(np.dot(f, axis_W)) >= self.puncture_force_n:
+                    if float(np.dot(f, axis_W)) < self.puncture_force_n:
+                        pass
+                    elif not self.perforates(tip_W):
+                        new_events.append(self._pin(root_context, tine, t, magnitude))
+                    else:
                         self._puncture(root_context, pc, tine, kin.to_food(tip_W), t)
                         new_events.append(self._event(t, tine, "puncture", magnitude))
                         if self.splits_edge(tine, kin):
@@ -375,6 +386,18 @@ class SkewerModel:
         for cid in tine.constraint_ids:
             self.plant.SetConstraintActiveStatus(pc, cid, True)
         self._set_filter(root_context, tine, True)
+
+    def _pin(self, root_context, tine: TineState, t: float, force: float) -> SkewerEvent:
+        """The tine presses a leaf's lamina onto a support that does not yield: it squeezes
+        it there without piercing it (``pinned``). The slab above the lamina stands for air,
+        so the tine's contact with it is filtered until the two are apart again (pressed on,
+        a thin compliant slab's contact force flips once a tine passes its mid-plane, and it
+        shot the leaf through the plate); nothing couples the leaf to the fork."""
+        tine.state = RELEASED
+        tine.t_release = float(t)
+        tine.release_reason = "pinned"
+        self._set_filter(root_context, tine, True)
+        return self._event(t, tine, "pinned", force)
 
     def _write_rods(self, pc, tine: TineState) -> None:
         from pydrake.multibody.plant import DistanceConstraintParams
@@ -452,7 +475,7 @@ class SkewerModel:
         upper_next = k * (s2 + v2 * dt) + c * v2
         changed = False
         axial = float(np.dot(tip_next, axis_W))
-        holding = food.shear_strength_pa * tine.perimeter_m * depth
+        holding = food.shear_strength_pa * tine.perimeter_m * self._tissue_depth(depth)
         if abs(axial) > holding:  # slide A along the tine by the excess stretch
             excess = axial - math.copysign(holding, axial)
             tine.A_F = tine.A_F - excess / k * tine.axis_F
@@ -492,9 +515,7 @@ class SkewerModel:
             shift = (min(max(s + along, 0.0), length) - s) * e
         residual = lateral_O - 2 * k * shift
         size = _norm(residual)
-        bearing = (
-            self.food.tear_strength_pa * tine.width_m * max(depth, self.config.tip_engagement_m)
-        )
+        bearing = self.food.tear_strength_pa * tine.width_m * self._bearing_depth(depth)
         if size > bearing:  # the tissue beside the tine fails: the slot grows
             free = q + shift
             shift = shift + (size - bearing) / (2 * k) * residual / size
@@ -553,9 +574,34 @@ class SkewerModel:
         return self._hull
 
     def _inside_food(self, p_O) -> bool:
-        """Whether a food-frame point lies inside the (convex) food shape."""
+        """Whether a food-frame point lies inside the (convex) food shape; for a leaf,
+        inside its outline: a lamina's free surface is its edge, and a slot the tine cuts
+        across the slab's thickness stays inside the lamina."""
         hull = self._hull_equations()
+        if self.lamina_m is not None:
+            hull = hull[np.abs(hull[:, 2]) < 0.5]
         return bool(np.all(hull[:, :3] @ p_O + hull[:, 3] <= 1e-9))
+
+    def perforates(self, tip_W: np.ndarray) -> bool:
+        """Whether a tine tip pressing at tip_W can pierce the food: always for a bulky
+        piece; for a leaf, only if the support under it yields by the lamina's thickness
+        at the force that perforates the lamina (manipulation/backing.py)."""
+        if self.lamina_m is None or self.backing is None:
+            return True
+        tip_area = self.config.tip_area_m2
+        force = self.food.puncture_strength_pa * tip_area
+        return self.backing.indentation_m(tip_W, force, punch_radius_m(tip_area)) >= self.lamina_m
+
+    def _tissue_depth(self, depth: float) -> float:
+        """Length of tine in tissue at an insertion depth: a lamina's thickness at most."""
+        return depth if self.lamina_m is None else min(depth, self.lamina_m)
+
+    def _bearing_depth(self, depth: float) -> float:
+        """Length of tine the tissue beside it bears on: at least the tapered tip in a bulky
+        piece, the lamina's thickness in a leaf."""
+        if self.lamina_m is not None:
+            return self.lamina_m
+        return max(depth, self.config.tip_engagement_m)
 
     def _release(self, pc, tine, t, reason, force, kind=None) -> SkewerEvent:
         for cid in tine.constraint_ids:

@@ -44,6 +44,7 @@ from manipulation.adhesion import (
 )
 from manipulation.arm import ArmCommand, ArmConfig, GravityFeedforward, hold
 from manipulation.assets import make_parser
+from manipulation.backing import Backing, CompliantSupport
 from manipulation.foods import FoodInstance
 from manipulation.scene_spec import PLATE_WELL_RADIUS_M, SceneSpec
 from manipulation.skewer import SkewerConfig, SkewerModel
@@ -285,6 +286,8 @@ def build_station(
     X_WP = plate_frame.CalcPoseInWorld(plant.CreateDefaultContext())
     X_WO = X_WP @ X_PO
     plant.SetDefaultFloatingBaseBodyPose(food_body, X_WO)
+    if skewer is not None:
+        skewer.backing = _backing(scene, X_WP)
 
     adhesion = None
     if options.adhesion is not None:
@@ -326,6 +329,15 @@ def build_station(
         skewer=skewer,
         adhesion=adhesion,
     )
+
+
+def _backing(scene: SceneSpec, X_WP: RigidTransform) -> Backing:
+    """What the food lies on: the lettuce bed where there is one, the rigid plate elsewhere."""
+    compliant = ()
+    if scene.bed is not None:
+        x, y, z = scene.bed.size_m
+        compliant = (CompliantSupport(z, (x / 2, y / 2), scene.bed.hydroelastic_modulus_pa),)
+    return Backing(X_WP.rotation().matrix(), X_WP.translation(), compliant)
 
 
 def _add_adhesion(builder, plant, food_body, food, scene, X_WP, config):

@@ -47,11 +47,15 @@
 #   it cuts through (lateral force per tine = sigma * tine width * depth); about half the
 #   puncture strength, since cutting sideways needs no new surface at the tip.
 # - wet_fraction: the share of a face resting on the plate that a juice film wets (the
-#   film pulls with 2 gamma / h = 1.44 kPa over the wetted contact patch: docs/physics.md,
-#   "Juice film"). Cut, juicy flesh 0.7-1.0; intact waxy skin 0 (water beads up on it:
+#   film pulls with 2 gamma / h = 1.44 kPa over the faces within its reach of the support:
+#   docs/physics.md, "Juice film"). Cut, juicy flesh 0.7-1.0; intact waxy skin 0 (water beads up on it:
 #   no film); dry florets 0 (they rest on a few bumps); leaves 0, because a lamina is too
 #   flexible to be pulled off at once: it peels, and the peel force 2 gamma b (b its
 #   width, ~5 mN) is below its weight.
+# - lamina_thickness_m (leaves only): the real blade inside the 5 mm slab. Only this much
+#   tissue holds and bears on a tine, and a tine perforates it only where the support under
+#   the leaf yields by this much at the perforating force: not on the glazed plate (the
+#   tines pin a flat leaf there), through it on a loose lettuce bed (manipulation/backing.py).
 # - dissipation_s: Hunt-Crossley dissipation of the food's contact (wet produce is lossy,
 #   little rebound; 1-5 s/m is Drake's suggested range for soft materials).
 # - relaxation_time_s: the linear dissipation time scale of SAP's compliant contact
@@ -123,6 +127,7 @@ foods:
     shear_strength_pa: [300, 600]   # a single lamina holds a tine over only ~0.3 mm
     tear_strength_pa: [4.0e4, 8.0e4]          # leaves tear easily sideways [LEAF]
     wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
+    lamina_thickness_m: [0.00030, 0.00045]     # flat, tender blade 0.3-0.45 mm [LEAF]; pierced only where its support yields
     dissipation_s: 5.0
     relaxation_time_s: 1.0                    # crumpled leaf slab: very lossy (and stable at 5 ms)
     color_rgba: [0.15, 0.45, 0.15, 1.0]
@@ -215,6 +220,7 @@ foods:
     shear_strength_pa: [500, 900]             # ~1-2% of E (convention above)
     tear_strength_pa: [8.0e4, 1.4e5]          # ~half the puncture strength (convention above)
     wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
+    lamina_thickness_m: [0.00040, 0.00060]     # thick, waxy, curly blade 0.4-0.6 mm [LEAF]; pierced only where its support yields
     dissipation_s: 5.0
     relaxation_time_s: 1.0                    # crumpled leaf slab: very lossy (and stable at 5 ms)
     color_rgba: [0.10, 0.35, 0.15, 1.0]
@@ -230,6 +236,7 @@ foods:
     shear_strength_pa: [300, 600]             # ~1-2% of E (convention above)
     tear_strength_pa: [4.0e4, 7.0e4]          # ~half the puncture strength (convention above)
     wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
+    lamina_thickness_m: [0.00025, 0.00040]     # thin blade between the ribs 0.25-0.4 mm [LEAF]; pierced only where its support yields
     dissipation_s: 5.0
     relaxation_time_s: 1.0                    # crumpled leaf slab: very lossy (and stable at 5 ms)
     color_rgba: [0.55, 0.80, 0.35, 1.0]

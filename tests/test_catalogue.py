@@ -137,6 +137,18 @@ def _valid_doc():
         (lambda d: d["foods"]["apple"].update(size_m={"x": [0.01, 0.02]}), "foods.apple.size_m"),
         (lambda d: d["foods"]["grape"].update(index=15), "foods.*.index"),
         (lambda d: d["foods"]["broccoli"].update(mesh="tree"), "foods.broccoli.mesh"),
+        (
+            lambda d: d["foods"]["spinach"].pop("lamina_thickness_m"),
+            "foods.spinach.lamina_thickness_m",
+        ),
+        (
+            lambda d: d["foods"]["apple"].update(lamina_thickness_m=[3e-4, 4e-4]),
+            "foods.apple.lamina_thickness_m",
+        ),
+        (
+            lambda d: d["foods"]["kale"].update(lamina_thickness_m=[0.01, 0.02]),
+            "foods.kale.lamina_thickness_m",
+        ),
     ],
 )
 def test_bad_catalogue_names_the_field(tmp_path, mutate, field):

@@ -24,6 +24,7 @@ def _model() -> SkewerModel:
     model = SkewerModel.__new__(SkewerModel)
     model.food = SimpleNamespace(tear_strength_pa=TEAR_PA)
     model.config = SkewerConfig()
+    model.lamina_m = None  # a bulky piece, not a leaf
     return model
 
 

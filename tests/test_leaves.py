@@ -1,0 +1,120 @@
+"""Leaves are laminas: pierced only where their support yields, torn only at their outline.
+
+Unit tests of manipulation/backing.py and of the skewer model's leaf rules, then headless
+trials: a flat leaf on the glazed plate is pinned, not pierced; on the lettuce bed the
+tines go through it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from manipulation.backing import Backing, CompliantSupport, punch_radius_m
+from manipulation.execute import run_trial
+from manipulation.foods import food_names, get_food, nominal_food
+from manipulation.skewer import SkewerConfig, SkewerModel
+
+LEAVES = [f for f in food_names() if get_food(f).shape == "leaf"]
+BED = CompliantSupport(0.012, (0.045, 0.035), 5.0e4)
+
+
+def _backing(R_WP=None, p_WP=None) -> Backing:
+    R_WP = np.eye(3) if R_WP is None else np.asarray(R_WP, dtype=float)
+    p_WP = np.zeros(3) if p_WP is None else np.asarray(p_WP, dtype=float)
+    return Backing(R_WP, p_WP, (BED,))
+
+
+def test_the_plate_does_not_yield_and_the_bed_yields_as_boussinesq_says():
+    backing = _backing()
+    assert backing.indentation_m(np.array([0.08, 0.0, 0.0]), 0.6, 7e-4) == 0.0  # off the bed
+    expected = 0.6 * (1 - 0.3**2) / (2 * 7e-4 * 5.0e4)
+    assert math.isclose(backing.indentation_m(np.zeros(3), 0.6, 7e-4), expected, rel_tol=1e-12)
+    # Boussinesq: twice the force, twice the indentation; twice the radius, half.
+    assert math.isclose(backing.indentation_m(np.zeros(3), 1.2, 7e-4), 2 * expected)
+    assert math.isclose(backing.indentation_m(np.zeros(3), 0.6, 1.4e-3), expected / 2)
+
+
+def test_the_support_is_found_in_the_plate_frame():
+    """A plate frame turned 90 degrees about z and moved: the bed's long side is along W's y."""
+    R_WP = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    p_WP = np.array([0.5, 0.2, 0.1])
+    backing = _backing(R_WP, p_WP)
+    assert backing.support_under(p_WP + np.array([0.0, 0.040, 0.0])) is BED  # P's x = 0.040
+    assert backing.support_under(p_WP + np.array([0.040, 0.0, 0.0])) is None  # P's y = 0.040
+    higher = CompliantSupport(0.020, (0.01, 0.01), 1.0e5)
+    stacked = Backing(np.eye(3), np.zeros(3), (BED, higher))
+    assert stacked.support_under(np.zeros(3)) is higher
+
+
+def test_punch_radius_has_the_tip_area():
+    assert math.isclose(math.pi * punch_radius_m(1.5e-6) ** 2, 1.5e-6)
+
+
+def _leaf_model(name: str) -> SkewerModel:
+    """A skewer model with only the fields the leaf rules read (no plant needed)."""
+    model = SkewerModel.__new__(SkewerModel)
+    model.food = nominal_food(get_food(name))
+    model.config = SkewerConfig()
+    model.lamina_m = model.food.lamina_thickness_m if model.food.shape == "leaf" else None
+    model.backing = _backing()
+    model._hull = None
+    return model
+
+
+@pytest.mark.parametrize("food", LEAVES)
+def test_a_leaf_is_pierced_over_the_bed_but_not_over_the_plate(food):
+    model = _leaf_model(food)
+    assert model.perforates(np.array([0.0, 0.0, 0.015]))  # over the bed
+    assert not model.perforates(np.array([0.07, 0.0, 0.005]))  # over the glazed plate
+    model.backing = None  # no support known: as before, it yields
+    assert model.perforates(np.array([0.07, 0.0, 0.005]))
+
+
+@pytest.mark.parametrize("food", ["apple", "banana"])
+def test_a_bulky_piece_is_pierced_wherever_it_lies(food):
+    model = _leaf_model(food)
+    assert model.lamina_m is None
+    assert model.perforates(np.array([0.07, 0.0, 0.005]))
+
+
+@pytest.mark.parametrize("food", LEAVES)
+def test_a_leaf_holds_and_bears_over_its_lamina_only(food):
+    model = _leaf_model(food)
+    lamina = model.lamina_m
+    assert 2e-4 <= lamina <= 6e-4  # [LEAF]: 0.2-0.6 mm
+    assert model._tissue_depth(0.004) == lamina and model._tissue_depth(1e-4) == 1e-4
+    assert model._bearing_depth(0.004) == lamina
+    bulky = _leaf_model("apple")
+    assert bulky._tissue_depth(0.004) == 0.004
+    assert bulky._bearing_depth(1e-4) == SkewerConfig().tip_engagement_m
+
+
+@pytest.mark.parametrize("food", LEAVES)
+def test_a_slot_through_the_slab_is_no_tear_but_one_past_the_outline_is(food):
+    model = _leaf_model(food)
+    x, y, z = model.food.dims_m
+    assert model._inside_food(np.array([0.0, 0.0, -z]))  # below the slab: still in the leaf
+    assert not model._inside_food(np.array([0.51 * x, 0.0, 0.0]))  # past its edge
+    assert not model._inside_food(np.array([0.0, 0.51 * y, -z]))
+    box = _leaf_model("celery")
+    assert not box._inside_food(np.array([0.0, 0.0, -box.food.dims_m[2]]))
+
+
+@pytest.mark.parametrize("food", LEAVES)
+def test_the_fork_pins_a_leaf_on_the_plate_and_leaves_it_there(food):
+    record = run_trial("isolated", food, "VS-0", seed=3)
+    kinds = {e["kind"] for e in record.events}
+    assert kinds == {"pinned"}, record.events
+    assert not record.success and record.reason == "pushed_away"
+    assert record.tines_punctured == 0
+    assert abs(record.final_height_mm - 1000 * record.food_params["dims_m"][2] / 2) < 1.0
+
+
+def test_on_the_lettuce_bed_the_tines_go_through_the_leaf():
+    record = run_trial("lettuce", "spinach", "VS-0", seed=3)
+    assert record.tines_punctured == 4, record.events
+    assert "pinned" not in {e["kind"] for e in record.events}
+    assert record.success, record.reason
