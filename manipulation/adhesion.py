@@ -163,13 +163,11 @@ class WetAdhesion(LeafSystem):
         from a support a face stays wetted (:meth:`AdhesionConfig.reach_m`)."""
         super().__init__()
         self._body_index = food_body.index()
-        self._face = face
         self._R_PW = np.array(X_WP.rotation().matrix()).T
         self._p_WP = np.array(X_WP.translation())
         self._n_W = self._R_PW[2]  # the plate's normal, in W
-        self._supports = [s for s in supports if s.wet_fraction * food_fraction > 0.0]
-        self._food_fraction = float(food_fraction)
-        self._reach = float(reach_m)
+        self._all_supports = list(supports)
+        self.set_food(face, food_fraction, reach_m)
         self._pressure = config.film_pressure_pa
         self._facing_cos = config.facing_cos
         # The food's own state [quaternion wxyz, p_WBo, velocities]: a 13-vector is far
@@ -186,6 +184,14 @@ class WetAdhesion(LeafSystem):
             self._output,
             prerequisites_of_calc={self.xd_ticket()},
         )
+
+    def set_food(self, face: FaceSamples, food_fraction: float, reach_m: float) -> None:
+        """Wet this piece: its surface samples, wetted fraction and reach (the body stays
+        the same; see Station.load_food)."""
+        self._face = face
+        self._supports = [s for s in self._all_supports if s.wet_fraction * food_fraction > 0.0]
+        self._food_fraction = float(food_fraction)
+        self._reach = float(reach_m)
 
     @property
     def face(self) -> FaceSamples:

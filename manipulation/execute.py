@@ -206,7 +206,8 @@ def render_observation(scene: str, food: str, seed: int, camera=None):
     from manipulation.foods import get_food, sample_food
     from manipulation.scene_spec import load_scene, sample_food_pose
     from manipulation.seeding import stream
-    from manipulation.station import CameraConfig, StationOptions, build_station
+    from manipulation.station import CameraConfig, StationOptions
+    from manipulation.warm import station_for
 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError("seed", seed, "a non-negative integer")
@@ -214,7 +215,7 @@ def render_observation(scene: str, food: str, seed: int, camera=None):
     piece = sample_food(get_food(food), stream(int(seed), "food_params"))
     X_PO = sample_food_pose(spec, piece, stream(int(seed), "food_pose"))
     options = StationOptions(camera=camera or CameraConfig())
-    return _observe(build_station(spec, piece, X_PO, options))
+    return _observe(station_for(spec, piece, X_PO, options))
 
 
 def _observe(station) -> tuple[np.ndarray, np.ndarray]:
@@ -248,6 +249,7 @@ def _run(
     from manipulation.scene_spec import load_scene, sample_food_pose
     from manipulation.seeding import stream
     from manipulation.station import StationOptions, build_station
+    from manipulation.warm import station_for
 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError("seed", seed, "a non-negative integer")
@@ -257,7 +259,11 @@ def _run(
     spec = load_scene(scene)
     piece = food_instance or sample_food(get_food(food), stream(seed, "food_params"))
     X_PO = sample_food_pose(spec, piece, stream(seed, "food_pose"))
-    station = build_station(spec, piece, X_PO, StationOptions(camera=camera), meshcat=meshcat)
+    options = StationOptions(camera=camera)
+    if meshcat is None:  # a kept diagram with this piece loaded (manipulation/warm.py)
+        station = station_for(spec, piece, X_PO, options)
+    else:  # a replay records its own diagram's visualizer
+        station = build_station(spec, piece, X_PO, options, meshcat=meshcat)
     observation = _observe(station) if camera is not None else None
     t_built = time.perf_counter()
     if X_WO_est is None:

@@ -221,26 +221,30 @@ class SkewerModel:
         self.scene_graph = scene_graph
         self.fork_body = fork_body
         self.food_body = food_body
-        self.food = food
         self.config = config
         self.food_geometry_id = plant.GetCollisionGeometriesForBody(food_body)[0]
+        self.tines: list[TineState] = []
+        self.events: list[SkewerEvent] = []
+        self.time_step = plant.time_step()
+        self._width_axes_F: dict[str, np.ndarray] = {}  # each tine's width direction in F
+        self._rods: dict[str, list] = {}  # each tine's rod directions (fixed in F)
+        self.backing: Backing | None = None  # None: whatever is under the food yields
+        self.set_food(food)
+
+    def set_food(self, food) -> None:
+        """Model this piece of food (the body stays the same; see Station.load_food)."""
+        self.food = food
         # Pre-puncture forces come from the softened contact (modulus capped for
         # numerical stability, models/foods.yaml); they are E_contact / E_food of the
         # real ones, so the threshold is scaled alike: the tine pierces at the same depth.
         self.contact_softening = food.contact_modulus_pa / food.hydroelastic_modulus_pa
         self.puncture_force_n = (
-            food.puncture_strength_pa * config.tip_area_m2 * self.contact_softening
+            food.puncture_strength_pa * self.config.tip_area_m2 * self.contact_softening
         )
-        self.tines: list[TineState] = []
-        self.events: list[SkewerEvent] = []
-        self.time_step = plant.time_step()
         self._hull = None
-        self._width_axes_F: dict[str, np.ndarray] = {}  # each tine's width direction in F
-        self._rods: dict[str, list] = {}  # each tine's rod directions (fixed in F)
         # A leaf is a lamina: only that thickness of tissue holds and bears on a tine, and
         # it is pierced only where its support yields (manipulation/backing.py).
         self.lamina_m: float | None = food.lamina_thickness_m if food.shape == "leaf" else None
-        self.backing: Backing | None = None  # None: whatever is under the food yields
 
     @classmethod
     def add_to_plant(cls, plant, scene_graph, fork_body, food_body, food, config=SkewerConfig()):

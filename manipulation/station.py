@@ -19,10 +19,15 @@ from pydrake.geometry import (
     ColorRenderCamera,
     DepthRange,
     DepthRenderCamera,
+    IllustrationProperties,
     MakeRenderEngineVtk,
+    PerceptionProperties,
     ProximityProperties,
     RenderCameraCore,
     RenderEngineVtkParams,
+    Rgba,
+    Role,
+    RoleAssign,
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import LoadModelDirectivesFromString, ProcessModelDirectives
@@ -118,9 +123,59 @@ class Station:
     def create_context(self):
         """A fresh diagram context at the default state (arm at ready, food at X_WO)."""
         context = self.diagram.CreateDefaultContext()
+        # The food's mass is a context parameter: a reused station (load_food) sets it here.
+        pc = self.plant.GetMyMutableContextFromRoot(context)
+        self.food_body.SetSpatialInertiaInBodyFrame(pc, self.handles["M_OOo_O"])
         if self.skewer is not None:
             self.skewer.reset(context)
         return context
+
+    def load_food(self, food: FoodInstance, X_PO: RigidTransform) -> None:
+        """Put another piece at X_PO in place of this station's food, as if built for it.
+
+        The food body stays; SceneGraph's model gets the piece's shape, contact properties
+        and colour (its hydroelastic mesh is made here, once), the plant its default pose,
+        each new context its mass (:meth:`create_context`), the skewer model and the film
+        their food. A trial on a reused station equals one on a fresh build bit for bit
+        (tests/test_warm.py). Only a station with a film takes a wet piece and vice versa.
+        """
+        wet = food.wet_fraction > 0.0
+        if self.options.adhesion is not None and wet != (self.adhesion is not None):
+            raise ValueError(
+                f"station built {'with' if self.adhesion else 'without'} a juice film cannot "
+                f"take {food.name} (wet_fraction {food.wet_fraction:g}): build another"
+            )
+        scene_graph, plant = self.scene_graph, self.plant
+        source = plant.get_source_id()
+        inspector = scene_graph.model_inspector()
+        shape = food.shape_geometry()
+        collision = plant.GetCollisionGeometriesForBody(self.food_body)[0]
+        visual = plant.GetVisualGeometriesForBody(self.food_body)[0]
+        scene_graph.ChangeShape(source, collision, shape)
+        scene_graph.AssignRole(
+            source, collision, _food_proximity(food, self.options), RoleAssign.kReplace
+        )
+        scene_graph.ChangeShape(source, visual, shape)
+        diffuse = Rgba(*food.color_rgba)
+        illustration = IllustrationProperties(inspector.GetIllustrationProperties(visual))
+        illustration.UpdateProperty("phong", "diffuse", diffuse)
+        perception = PerceptionProperties(inspector.GetPerceptionProperties(visual))
+        perception.UpdateProperty("phong", "diffuse", diffuse)
+        # Removed and assigned anew: perception has no kReplace, and replacing illustration
+        # warns about visualizers (a kept station has none).
+        roles = ((Role.kIllustration, illustration), (Role.kPerception, perception))
+        for role, properties in roles:
+            scene_graph.RemoveRole(source, visual, role)
+            scene_graph.AssignRole(source, visual, properties, RoleAssign.kNew)
+        X_WO = self.handles["X_WP"] @ X_PO
+        plant.SetDefaultFloatingBaseBodyPose(self.food_body, X_WO)
+        self.handles["M_OOo_O"] = food.spatial_inertia()
+        self.food, self.X_WO_initial = food, X_WO
+        self.arm_command.setpoint = hold(np.array(self.options.arm.ready_positions))
+        if self.skewer is not None:
+            self.skewer.set_food(food)
+        if self.adhesion is not None:
+            self.adhesion.set_food(*_film_inputs(food, self.options.adhesion))
 
 
 def _rotation_looking_at(p_EC: np.ndarray, p_Etarget: np.ndarray):
@@ -167,17 +222,22 @@ def _compliant_properties(
     return props
 
 
-def _add_food(plant, food: FoodInstance, hint: float):
-    instance = plant.AddModelInstance("food")
-    body = plant.AddRigidBody("food", instance, food.spatial_inertia())
-    shape = food.shape_geometry()
-    props = _compliant_properties(
+def _food_proximity(food: FoodInstance, options: StationOptions) -> ProximityProperties:
+    """The food's compliant-hydroelastic contact properties."""
+    return _compliant_properties(
         food.contact_modulus_pa,
-        hint,
+        options.food_resolution_hint_m or default_resolution_hint(food),
         food.drake_friction,
         food.dissipation_s,
         food.relaxation_time_s,
     )
+
+
+def _add_food(plant, food: FoodInstance, options: StationOptions):
+    instance = plant.AddModelInstance("food")
+    body = plant.AddRigidBody("food", instance, food.spatial_inertia())
+    shape = food.shape_geometry()
+    props = _food_proximity(food, options)
     plant.RegisterCollisionGeometry(body, RigidTransform(), shape, "food", props)
     plant.RegisterVisualGeometry(
         body, RigidTransform(), shape, "food_visual", np.array(food.color_rgba)
@@ -261,8 +321,7 @@ def build_station(
         raise ConfigError("arm.model_instance", arm_cfg.model_instance, "a model in the scene")
     arm = plant.GetModelInstanceByName(arm_cfg.model_instance)
     plate_frame = _frame(plant, scene.plate_frame)
-    hint = options.food_resolution_hint_m or default_resolution_hint(food)
-    food_body = _add_food(plant, food, hint)
+    food_body = _add_food(plant, food, options)
     if scene.bed is not None:
         _add_bed(plant, scene, plate_frame)
     joints = [
@@ -328,6 +387,7 @@ def build_station(
         visualizer=visualizer,
         skewer=skewer,
         adhesion=adhesion,
+        handles={"X_WP": X_WP, "M_OOo_O": food_body.default_spatial_inertia()},
     )
 
 
@@ -349,10 +409,9 @@ def _add_adhesion(builder, plant, food_body, food, scene, X_WP, config):
     if scene.bed is not None:
         x, y, z = scene.bed.size_m
         supports.append(FilmSupport(z, SUPPORT_WET_FRACTION["bed"], half_size_m=(x / 2, y / 2)))
-    face = FaceSamples.of_convex(food.surface_points(), config.sample_spacing_m)
-    reach = config.reach_m(food.min_extent_m(), food.hydroelastic_modulus_pa)
+    face, fraction, reach = _film_inputs(food, config)
     system = builder.AddSystem(
-        WetAdhesion(plant, food_body, face, X_WP, supports, food.wet_fraction, reach, config)
+        WetAdhesion(plant, food_body, face, X_WP, supports, fraction, reach, config)
     )
     system.set_name("wet_adhesion")
     builder.Connect(
@@ -360,6 +419,13 @@ def _add_adhesion(builder, plant, food_body, food, scene, X_WP, config):
     )
     builder.Connect(system.get_output_port(0), plant.get_applied_spatial_force_input_port())
     return system
+
+
+def _film_inputs(food: FoodInstance, config: AdhesionConfig):
+    """(surface samples, wetted fraction, reach) of the film on this piece."""
+    face = FaceSamples.of_convex(food.surface_points(), config.sample_spacing_m)
+    reach = config.reach_m(food.min_extent_m(), food.hydroelastic_modulus_pa)
+    return face, food.wet_fraction, reach
 
 
 def _actuator_indices(plant, instance) -> list:

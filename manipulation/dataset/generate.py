@@ -2,7 +2,9 @@
 finishes, consolidate at the end.
 
 Backends: a local process pool (default; every core, workers kept warm: each imports
-Drake once and runs up to TRIALS_PER_WORKER trials before it is replaced) or Ray tasks
+Drake once, builds a diagram once per kind of trial and loads each trial's piece into it
+(manipulation/warm.py), and runs up to TRIALS_PER_WORKER trials before it is replaced) or
+Ray tasks
 on an existing cluster (``ray_address``; a task whose worker dies is retried). Both run
 the same function on the same seeds, so they give the same dataset.
 """

@@ -1,0 +1,46 @@
+"""Warm stations: each process builds a diagram once per kind of trial and reuses it.
+
+A trial's station depends on its scene, its options (camera or not) and whether its food
+carries a juice film (the film is a system of its own). Everything else about the piece
+(shape, size, mass, contact properties, colour, pose) is loaded into a kept station by
+:meth:`Station.load_food`, which gives the same trial, bit for bit, as a fresh build
+(tests/test_warm.py). Dataset workers run up to 100 trials each, so they build at most a
+few diagrams instead of one per trial.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+from pydrake.math import RigidTransform
+
+from manipulation.foods import FoodInstance
+from manipulation.scene_spec import SceneSpec
+from manipulation.station import Station, StationOptions, build_station
+
+MAX_STATIONS = 6  # 3 scenes x (wet, dry) for one set of options; each holds ~20-60 MB
+
+_stations: OrderedDict[tuple, Station] = OrderedDict()
+
+
+def station_for(
+    scene: SceneSpec, food: FoodInstance, X_PO: RigidTransform, options: StationOptions
+) -> Station:
+    """A station for ``food`` at X_PO: a kept one of the same kind with the piece loaded,
+    or a new build (kept for the next trial; the least recently used beyond
+    :data:`MAX_STATIONS` is dropped)."""
+    key = (repr(scene), repr(options), options.adhesion is not None and food.wet_fraction > 0.0)
+    station = _stations.pop(key, None)
+    if station is None:
+        station = build_station(scene, food, X_PO, options)
+    else:
+        station.load_food(food, X_PO)
+    _stations[key] = station
+    while len(_stations) > MAX_STATIONS:
+        _stations.popitem(last=False)
+    return station
+
+
+def clear() -> None:
+    """Drop every kept station (the next trial of each kind builds afresh)."""
+    _stations.clear()

@@ -1,0 +1,98 @@
+"""A kept station with another piece loaded gives the trial a fresh build gives, bit for bit.
+
+Dataset workers reuse one diagram per kind of trial (manipulation/warm.py). The sequences
+below change the food's shape type (box, cylinder, ellipsoid, mesh, leaf), size, mass,
+contact properties, colour and film between trials on the same kept station, and come
+back to an earlier food, so any state a trial left behind would show.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from manipulation import warm
+from manipulation.execute import run_observed_trial
+from manipulation.foods import get_food, nominal_food
+from manipulation.scene_spec import load_scene, sample_food_pose
+from manipulation.station import StationOptions, build_station
+
+# (scene, food, action, seed): wet foods share one kept station, dry foods another.
+SEQUENCES = {
+    "wet": [
+        ("isolated", "apple", "TA-0", 1),
+        ("isolated", "banana", "VS-0", 2),
+        ("isolated", "celery", "TV-90", 3),
+        ("isolated", "apple", "TA-0", 4),
+    ],
+    "dry": [
+        ("lettuce", "broccoli", "VS-0", 5),
+        ("lettuce", "spinach", "TV-0", 6),
+        ("lettuce", "grape", "TA-90", 7),
+        ("lettuce", "broccoli", "VS-0", 8),
+    ],
+}
+
+
+PLAN_CLOCKS = ("timing_s", "ik_solve_time_s", "plan_time_s")
+
+
+def _comparable(record) -> dict:
+    """A record without its wall-clock times (the trial's and the planner's)."""
+    out = {k: v for k, v in record.as_dict().items() if not k.startswith("wall_")}
+    out["plan"] = {k: v for k, v in out["plan"].items() if k not in PLAN_CLOCKS}
+    return out
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Equal, with NaN equal to NaN (bit-identical runs give NaN in the same places)."""
+    if a.keys() != b.keys():
+        return False
+    for key in a:
+        x, y = a[key], b[key]
+        if isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y):
+            continue
+        if x != y:
+            return False
+    return True
+
+
+@pytest.mark.parametrize("kind", sorted(SEQUENCES))
+def test_a_kept_station_reproduces_fresh_builds(kind):
+    fresh = []
+    for trial in SEQUENCES[kind]:
+        warm.clear()  # each of these trials builds its own diagram
+        fresh.append(run_observed_trial(*trial))
+    warm.clear()
+    kept = [run_observed_trial(*trial) for trial in SEQUENCES[kind]]
+    assert len(warm._stations) == 1  # one diagram served the whole sequence
+    for trial, a, b in zip(SEQUENCES[kind], fresh, kept, strict=True):
+        assert _same(_comparable(a.record), _comparable(b.record)), trial
+        assert np.array_equal(a.rgb, b.rgb), trial
+        assert np.array_equal(a.depth, b.depth, equal_nan=True), trial
+
+
+def test_a_kept_station_is_used_again_only_for_its_kind():
+    warm.clear()
+    run_observed_trial("isolated", "apple", "VS-0", 1)
+    run_observed_trial("isolated", "grape", "VS-0", 1)  # dry: a second diagram
+    run_observed_trial("wall", "apple", "VS-0", 1)  # another scene: a third
+    run_observed_trial("isolated", "kiwi", "VS-0", 1)  # wet, isolated: the first again
+    assert len(warm._stations) == 3
+    warm.clear()
+
+
+def test_a_station_refuses_a_piece_that_needs_another_film():
+    scene = load_scene("isolated")
+    apple = nominal_food(get_food("apple"))
+    station = build_station(scene, apple, sample_food_pose(scene, apple, np.random.default_rng(0)))
+    grape = nominal_food(get_food("grape"))
+    with pytest.raises(ValueError, match="juice film"):
+        station.load_food(grape, sample_food_pose(scene, grape, np.random.default_rng(0)))
+    dry = build_station(
+        scene, grape, sample_food_pose(scene, grape, np.random.default_rng(0)), StationOptions()
+    )
+    with pytest.raises(ValueError, match="juice film"):
+        dry.load_food(apple, sample_food_pose(scene, apple, np.random.default_rng(0)))
