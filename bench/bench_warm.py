@@ -4,8 +4,8 @@ The dataset's trial (``run_observed_trial``: build or load, render the observati
 simulate) over every food x the six actions in one scene, one process, in rounds that
 alternate the two ways: ``fresh`` clears the kept stations before every trial (each builds
 its own diagram, as before manipulation/warm.py), ``warm`` keeps them. Reports the mean
-wall time per trial, of which the build (or load) and the observation, per round and
-the ratio; and checks that both ways gave the same labels.
+wall time per trial, of which the build (or load) with the observation, the planning and the
+simulation, per round, and the ratio; and checks that both ways gave the same labels.
 Run: ``taskset -c 0 .venv/bin/python bench/bench_warm.py [--scene isolated] [--rounds 2]``.
 """
 
@@ -48,16 +48,22 @@ def main() -> None:
     run_observed_trial(args.scene, "carrot", "VS-90", 0)  # imports, caches, VTK start-up
     trials = [(args.scene, f, a, 0) for f in food_names() for a in ACTIONS]
     print(f"{len(trials)} trials per run ({args.scene}, seed 0), rounds alternate fresh/warm\n")
-    print("| round | way | wall s | s/trial | build or load + observation s/trial |")
-    print("|---|---|---|---|---|")
+    print("| round | way | wall s | s/trial | build or load + observation | plan | simulate |")
+    print("|---|---|---|---|---|---|---|")
     totals = {"fresh": [], "warm": []}
     labels = {}
     for k in range(1, args.rounds + 1):
         for way in ("fresh", "warm"):
             records, wall = _round(trials, fresh=way == "fresh")
             totals[way].append(wall)
-            build = statistics.mean(r.wall_build_s for r in records)
-            print(f"| {k} | {way} | {wall:.1f} | {wall / len(trials):.3f} | {build:.3f} |")
+            build, plan, sim = (
+                statistics.mean(getattr(r, f) for r in records)
+                for f in ("wall_build_s", "wall_plan_s", "wall_sim_s")
+            )
+            print(
+                f"| {k} | {way} | {wall:.1f} | {wall / len(trials):.3f} | {build:.3f} "
+                f"| {plan:.3f} | {sim:.3f} |"
+            )
             labels.setdefault(way, [(r.success, r.reason) for r in records])
     ratios = [w / f for f, w in zip(totals["fresh"], totals["warm"], strict=True)]
     print(f"\nwarm / fresh wall time per round: {', '.join(f'{r:.3f}' for r in ratios)}")
