@@ -397,8 +397,7 @@ class SkewerModel:
         so the tine's contact with it is filtered until the two are apart again (pressed on,
         a thin compliant slab's contact force flips once a tine passes its mid-plane, and it
         shot the leaf through the plate); nothing couples the leaf to the fork."""
-        tine.state = RELEASED
-        tine.t_release = float(t)
+        tine.state = RELEASED  # never inside: no puncture or release time
         tine.release_reason = "pinned"
         self._set_filter(root_context, tine, True)
         return self._event(t, tine, "pinned", force)

@@ -110,6 +110,7 @@ def test_the_fork_pins_a_leaf_on_the_plate_and_leaves_it_there(food):
     assert kinds == {"pinned"}, record.events
     assert not record.success and record.reason == "pushed_away"
     assert record.tines_punctured == 0
+    assert record.t_puncture_s is None and record.t_release_s is None  # nothing held it
     assert abs(record.final_height_mm - 1000 * record.food_params["dims_m"][2] / 2) < 1.0
 
 
