@@ -395,9 +395,15 @@ def _backing(scene: SceneSpec, X_WP: RigidTransform) -> Backing:
     """What the food lies on: the lettuce bed where there is one, the rigid plate elsewhere."""
     compliant = ()
     if scene.bed is not None:
-        x, y, z = scene.bed.size_m
-        compliant = (CompliantSupport(z, (x / 2, y / 2), scene.bed.hydroelastic_modulus_pa),)
+        height, half_size = _bed_top(scene)
+        compliant = (CompliantSupport(height, half_size, scene.bed.hydroelastic_modulus_pa),)
     return Backing(X_WP.rotation().matrix(), X_WP.translation(), compliant)
+
+
+def _bed_top(scene: SceneSpec) -> tuple[float, tuple[float, float]]:
+    """The bed's top face: its height above the plate frame P and its half sizes in P."""
+    x, y, z = scene.bed.size_m
+    return z, (x / 2, y / 2)
 
 
 def _add_adhesion(builder, plant, food_body, food, scene, X_WP, config):
@@ -407,8 +413,8 @@ def _add_adhesion(builder, plant, food_body, food, scene, X_WP, config):
         return None
     supports = [FilmSupport(0.0, SUPPORT_WET_FRACTION["plate"], radius_m=PLATE_WELL_RADIUS_M)]
     if scene.bed is not None:
-        x, y, z = scene.bed.size_m
-        supports.append(FilmSupport(z, SUPPORT_WET_FRACTION["bed"], half_size_m=(x / 2, y / 2)))
+        height, half_size = _bed_top(scene)
+        supports.append(FilmSupport(height, SUPPORT_WET_FRACTION["bed"], half_size_m=half_size))
     face, fraction, reach = _film_inputs(food, config)
     system = builder.AddSystem(
         WetAdhesion(plant, food_body, face, X_WP, supports, fraction, reach, config)
