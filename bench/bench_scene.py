@@ -23,18 +23,16 @@ def measure(scene_name: str, food_name: str, seed: int, **plant_changes) -> tupl
     """(build seconds, wall seconds per simulated second) for one food at rest."""
     from pydrake.systems.analysis import Simulator
 
-    from manipulation.foods import get_food, sample_food
-    from manipulation.scene_spec import load_scene, sample_food_pose
-    from manipulation.seeding import stream
-    from manipulation.station import StationOptions, build_station
+    from manipulation.scene_spec import load_scene
+    from manipulation.station import StationOptions
+    from manipulation.trial_setup import setup_trial, station_for
 
     scene = load_scene(scene_name)
     if plant_changes:
         scene = replace(scene, plant=replace(scene.plant, **plant_changes))
-    food = sample_food(get_food(food_name), stream(seed, "food_params"))
-    X_PO = sample_food_pose(scene, food, stream(seed, "food_pose"))
+    setup = setup_trial(scene, food_name, seed)
     t0 = time.perf_counter()
-    station = build_station(scene, food, X_PO, StationOptions(camera=None))
+    station = station_for(setup, StationOptions(camera=None), fresh=True)
     build = time.perf_counter() - t0
     simulator = Simulator(station.diagram, station.create_context())
     simulator.Initialize()

@@ -192,6 +192,11 @@ class WetAdhesion(LeafSystem):
         self._supports = [s for s in self._all_supports if s.wet_fraction * food_fraction > 0.0]
         self._food_fraction = float(food_fraction)
         self._reach = float(reach_m)
+        # Above this height of its origin over the plate frame no sample of the piece can
+        # be within reach of a support (the bound skips the film's arithmetic in the lift).
+        radius = float(np.max(np.linalg.norm(face.p_O, axis=1))) if len(face.p_O) else 0.0
+        top = max((s.height_P_m for s in self._supports), default=-np.inf)
+        self._dry_above_P_m = top + self._reach + radius + 1e-6
 
     @property
     def face(self) -> FaceSamples:
@@ -227,8 +232,11 @@ class WetAdhesion(LeafSystem):
 
     def _update(self, context, discrete_state) -> None:
         q = self._food_state.Eval(context)
-        index, fraction = self.wetted(q[:4], q[4:7])
         value = np.zeros(6)
+        if self._R_PW[2] @ (q[4:7] - self._p_WP) > self._dry_above_P_m:
+            discrete_state.get_mutable_vector(self._state).SetFromVector(value)
+            return
+        index, fraction = self.wetted(q[:4], q[4:7])
         if index.size:
             weights = fraction * self._face.area_m2[index]
             total = float(weights.sum())

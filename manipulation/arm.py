@@ -1,21 +1,24 @@
-"""The arm's command path: joint setpoints and gravity feedforward as Drake LeafSystems.
+"""The arm's command path, all in Drake's C++ systems.
 
-The plant's actuators run Drake's implicit PD (``PdControllerGains``); the actuation input
-carries the feedforward torque. :class:`ArmCommand` outputs the desired state [q_d; v_d]
-from a setpoint function of time, and :class:`GravityFeedforward` outputs -tau_g(q_d),
-the torque that cancels gravity at the setpoint (computed on the simulated plant itself,
-so it is exact for the arm plus fork).
+The plant's actuators run Drake's implicit PD (``PdControllerGains``) towards the desired
+state [q_d; v_d] on the plant's desired-state input; the actuation input carries the
+feedforward torque -tau_g(q_d), the torque that cancels gravity at the setpoint (computed on
+the simulated plant itself, so it is exact for the arm plus fork).
+
+:class:`ArmDrive` wires them: a ``TrajectorySource`` (the setpoint trajectory and its
+derivative) into the plant's desired state, and an ``InverseDynamics`` system in gravity
+compensation mode on the same plant, fed [q_d; v_d] embedded in a full plant state, into the
+actuation. No Python runs per step.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
-
-Setpoint = Callable[[float], tuple[np.ndarray, np.ndarray]]
+from pydrake.systems.controllers import InverseDynamics
+from pydrake.systems.primitives import Adder, ConstantVectorSource, MatrixGain, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
 
 @dataclass(frozen=True)
@@ -35,42 +38,80 @@ class ArmConfig:
     kd: tuple[float, ...] = (60.0, 60.0, 40.0, 8.0, 8.0, 8.0)
 
 
-def hold(q: np.ndarray) -> Setpoint:
-    """A setpoint that holds ``q`` at rest."""
-    q = np.array(q, dtype=float)
-    v = np.zeros_like(q)
-    return lambda t: (q, v)
+def held_at(q) -> PiecewisePolynomial:
+    """A setpoint trajectory that holds ``q`` at rest (zero velocity) for all time."""
+    return PiecewisePolynomial(np.asarray(q, dtype=float).reshape(-1, 1))
 
 
-class ArmCommand(LeafSystem):
-    """Outputs the desired arm state [q_d; v_d] = setpoint(t); the setpoint can be swapped."""
+class ArmDrive:
+    """The setpoint source and gravity feedforward of one arm, added to a diagram builder.
 
-    def __init__(self, num_joints: int, setpoint: Setpoint):
-        super().__init__()
-        self._n = num_joints
-        self.setpoint = setpoint
-        self.DeclareVectorOutputPort("desired_state", BasicVector(2 * num_joints), self._calc)
+    Call :meth:`follow` with a trajectory of joint positions before a simulation: the arm's
+    PD tracks it (its derivative is the desired velocity; Drake clamps time to the
+    trajectory's domain, so the arm holds its first / last configuration outside it).
+    """
 
-    def _calc(self, context, output):
-        q, v = self.setpoint(context.get_time())
-        output.SetFromVector(np.concatenate([q, v]))
-
-
-class GravityFeedforward(LeafSystem):
-    """Outputs u = -tau_g(q_d) for the arm's actuators, from the desired state input."""
-
-    def __init__(self, plant, arm_instance):
-        super().__init__()
-        self._plant = plant
-        self._arm = arm_instance
-        self._scratch = plant.CreateDefaultContext()
+    def __init__(self, builder, plant, arm_instance, ready_positions):
         n = plant.num_positions(arm_instance)
-        self._n = n
-        self.DeclareVectorInputPort("desired_state", BasicVector(2 * n))
-        self.DeclareVectorOutputPort("actuation", BasicVector(n), self._calc)
+        self.num_joints = n
+        self.source = builder.AddSystem(TrajectorySource(held_at(ready_positions), 1))
+        self.source.set_name("arm_setpoint")
+        # [q_d; v_d] embedded in a full plant state; the other bodies sit at their default
+        # pose (gravity on the arm's joints does not depend on them).
+        embed = _state_embedding(plant, arm_instance)
+        to_state = builder.AddSystem(MatrixGain(embed))
+        default = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
+        arm_part = embed @ embed.T @ default
+        rest = builder.AddSystem(ConstantVectorSource(default - arm_part))
+        state = builder.AddSystem(Adder(2, plant.num_multibody_states()))
+        gravity = builder.AddSystem(
+            InverseDynamics(plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation)
+        )
+        gravity.set_name("gravity_feedforward")
+        select = builder.AddSystem(MatrixGain(_velocity_selection(plant, arm_instance)))
+        builder.Connect(
+            self.source.get_output_port(), plant.get_desired_state_input_port(arm_instance)
+        )
+        builder.Connect(self.source.get_output_port(), to_state.get_input_port())
+        builder.Connect(to_state.get_output_port(), state.get_input_port(0))
+        builder.Connect(rest.get_output_port(), state.get_input_port(1))
+        builder.Connect(state.get_output_port(), gravity.get_input_port_estimated_state())
+        builder.Connect(gravity.get_output_port_generalized_force(), select.get_input_port())
+        builder.Connect(select.get_output_port(), plant.get_actuation_input_port(arm_instance))
 
-    def _calc(self, context, output):
-        q_d = self.get_input_port(0).Eval(context)[: self._n]
-        self._plant.SetPositions(self._scratch, self._arm, q_d)
-        tau_g = self._plant.CalcGravityGeneralizedForces(self._scratch)
-        output.SetFromVector(-self._plant.GetVelocitiesFromArray(self._arm, tau_g))
+    def follow(self, q_trajectory: PiecewisePolynomial) -> None:
+        """Track ``q_trajectory`` (joint positions over time) from now on."""
+        self.source.UpdateTrajectory(q_trajectory)
+
+    def hold(self, q) -> None:
+        """Hold ``q`` at rest."""
+        self.follow(held_at(q))
+
+
+def _state_embedding(plant, arm_instance) -> np.ndarray:
+    """E (num states x 2n): full plant state = E [q_arm; v_arm] on the arm's entries."""
+    n = plant.num_positions(arm_instance)
+    nq, nv = plant.num_positions(), plant.num_velocities()
+    q_full = np.zeros(nq)
+    plant.SetPositionsInArray(arm_instance, np.arange(1.0, n + 1), q_full)
+    v_full = np.zeros(nv)
+    plant.SetVelocitiesInArray(arm_instance, np.arange(1.0, n + 1), v_full)
+    E = np.zeros((nq + nv, 2 * n))
+    for row, k in enumerate(q_full):
+        if k:
+            E[row, int(k) - 1] = 1.0
+    for row, k in enumerate(v_full):
+        if k:
+            E[nq + row, n + int(k) - 1] = 1.0
+    return E
+
+
+def _velocity_selection(plant, arm_instance) -> np.ndarray:
+    """S (n x num velocities): the arm's entries of a generalized-force vector."""
+    n = plant.num_velocities(arm_instance)
+    S = np.zeros((n, plant.num_velocities()))
+    for k, column in enumerate(
+        plant.GetVelocitiesFromArray(arm_instance, np.arange(plant.num_velocities()))
+    ):
+        S[k, int(column)] = 1.0
+    return S

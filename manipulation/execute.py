@@ -1,31 +1,49 @@
 """Execute a planned primitive in simulation and label the outcome from the physics.
 
-``run_trial(scene, food, action, seed)`` builds the trial's station (with the skewer
-model), plans the primitive from the estimated food pose, lets the arm follow the plan
-under implicit PD + gravity feedforward, steps the skewer model after every plant step,
-and returns a :class:`TrialRecord`: success or a failure reason from a fixed set, forces,
-depths, event times and wall times. Same seed, same record.
+``run_trial(scene, food, action, seed)`` sets the trial up (manipulation/trial_setup.py: the
+piece, its pose, a warm station, the perceived pose), plans the primitive from the
+perceived pose, lets the arm follow the plan under implicit PD + gravity feedforward, steps
+the skewer model after every plant step, judges the outcome with an
+:class:`~manipulation.monitor.AcquisitionMonitor`, and returns a :class:`TrialRecord`:
+success or a failure reason from a fixed set, forces, depths, event times and wall times.
+Same seed, same record.
 """
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from pydrake.math import RollPitchYaw
+from pydrake.systems.analysis import Simulator
+from pydrake.trajectories import PiecewisePolynomial
 
-from manipulation.errors import ConfigError
-
-REASONS = (
-    "success",
-    "missed",
-    "pushed_away",
-    "slipped_off",
-    "tore_off",
-    "planning_failed",
-    "sim_diverged",
+from manipulation.monitor import REASONS, AcquisitionMonitor, SuccessCriteria
+from manipulation.planning import plan_or_failure
+from manipulation.primitives import get_primitive
+from manipulation.station import CameraConfig, StationOptions
+from manipulation.trial_setup import (
+    check_seed,
+    observe,
+    perceived_pose,
+    setup_trial,
+    station_for,
 )
+
+__all__ = [
+    "REASONS",
+    "ExecutionConfig",
+    "ObservedTrial",
+    "TrialLog",
+    "TrialRecord",
+    "render_observation",
+    "run_observed_trial",
+    "run_trial",
+    "simulate_plan",
+]
 
 
 @dataclass(frozen=True)
@@ -48,6 +66,12 @@ class ExecutionConfig:
     from_home: bool = False
     max_food_speed_m_s: float = 5.0
     log_every_steps: int = 2
+
+    def criteria(self) -> SuccessCriteria:
+        """The success criteria these settings give the monitor."""
+        return SuccessCriteria(
+            self.success_height_m, self.with_fork_drift_m, self.max_food_speed_m_s
+        )
 
 
 @dataclass
@@ -134,8 +158,6 @@ class TrialLog:
 
 
 def _pose_list(X) -> list:
-    from pydrake.math import RollPitchYaw
-
     return [float(v) for v in (*X.translation(), *RollPitchYaw(X.rotation()).vector())]
 
 
@@ -147,7 +169,7 @@ def run_trial(
     config: ExecutionConfig = ExecutionConfig(),
     primitive_file=None,
     noise=None,
-    meshcat=None,
+    recorder=None,
     log: TrialLog | None = None,
     food_instance=None,
     X_WO_est=None,
@@ -156,7 +178,10 @@ def run_trial(
 
     ``food_instance`` replaces the piece sampled from the seed (to study a food with other
     parameters); ``X_WO_est`` replaces the perceived food pose (to study perception
-    errors). Both default to what the seed gives.
+    errors). Both default to what the seed gives. ``recorder`` (e.g.
+    :class:`manipulation.replay.MeshcatRecorder`) gets a station of its own with its
+    systems added, and sees the run: ``decorate(builder, plant, scene_graph)`` before the
+    build, ``start()``, ``step(t, station, plant_context)`` after every step, ``stop()``.
     """
     record, _ = _run(
         scene,
@@ -166,7 +191,7 @@ def run_trial(
         config=config,
         primitive_file=primitive_file,
         noise=noise,
-        meshcat=meshcat,
+        recorder=recorder,
         log=log,
         food_instance=food_instance,
         X_WO_est=X_WO_est,
@@ -193,8 +218,6 @@ def run_observed_trial(scene: str, food: str, action: str, seed: int, camera=Non
     before the trial starts, so it cannot change the outcome: the record equals
     ``run_trial``'s for the same arguments.
     """
-    from manipulation.station import CameraConfig
-
     record, observation = _run(scene, food, action, seed, camera=camera or CameraConfig())
     return ObservedTrial(record, *observation)
 
@@ -203,29 +226,8 @@ def render_observation(scene: str, food: str, seed: int, camera=None):
     """Only the observation of trial ``seed`` (no planning, no simulation): the (rgb, depth)
     that ``run_observed_trial(scene, food, action, seed)`` returns for any action, so an
     online learner can look first, choose the action, then run the trial."""
-    from manipulation.foods import get_food, sample_food
-    from manipulation.scene_spec import load_scene, sample_food_pose
-    from manipulation.seeding import stream
-    from manipulation.station import CameraConfig, StationOptions
-    from manipulation.warm import station_for
-
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError("seed", seed, "a non-negative integer")
-    spec = load_scene(scene)
-    piece = sample_food(get_food(food), stream(int(seed), "food_params"))
-    X_PO = sample_food_pose(spec, piece, stream(int(seed), "food_pose"))
-    options = StationOptions(camera=camera or CameraConfig())
-    return _observe(station_for(spec, piece, X_PO, options))
-
-
-def _observe(station) -> tuple[np.ndarray, np.ndarray]:
-    from manipulation.camera import render_rgbd
-    from manipulation.kinematics import pregrasp_positions
-
-    context = station.create_context()
-    pc = station.plant.GetMyContextFromRoot(context)
-    station.plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
-    return render_rgbd(station, context)
+    setup = setup_trial(scene, food, seed)
+    return observe(station_for(setup, StationOptions(camera=camera or CameraConfig())))
 
 
 def _run(
@@ -237,42 +239,27 @@ def _run(
     config: ExecutionConfig = ExecutionConfig(),
     primitive_file=None,
     noise=None,
-    meshcat=None,
+    recorder=None,
     log=None,
     food_instance=None,
     X_WO_est=None,
     camera=None,
 ):
-    from manipulation.foods import get_food, sample_food
-    from manipulation.planning import plan_or_failure
-    from manipulation.primitives import PerceptionNoise, estimate_food_pose, get_primitive
-    from manipulation.scene_spec import load_scene, sample_food_pose
-    from manipulation.seeding import stream
-    from manipulation.station import StationOptions, build_station
-    from manipulation.warm import station_for
-
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError("seed", seed, "a non-negative integer")
-    seed = int(seed)
+    seed = check_seed(seed)
     primitive = get_primitive(action, primitive_file)  # validates the name before any work
     t_start = time.perf_counter()
-    spec = load_scene(scene)
-    piece = food_instance or sample_food(get_food(food), stream(seed, "food_params"))
-    X_PO = sample_food_pose(spec, piece, stream(seed, "food_pose"))
-    options = StationOptions(camera=camera)
-    if meshcat is None:  # a kept diagram with this piece loaded (manipulation/warm.py)
-        station = station_for(spec, piece, X_PO, options)
-    else:  # a replay records its own diagram's visualizer
-        station = build_station(spec, piece, X_PO, options, meshcat=meshcat)
-    observation = _observe(station) if camera is not None else None
+    setup = setup_trial(scene, food, seed, piece=food_instance)
+    decorate = recorder.decorate if recorder is not None else None
+    station = station_for(setup, StationOptions(camera=camera), decorate=decorate)
+    observation = observe(station) if camera is not None else None
     t_built = time.perf_counter()
     if X_WO_est is None:
-        noise = PerceptionNoise() if noise is None else noise
-        X_WO_est = estimate_food_pose(station.X_WO_initial, noise, stream(seed, "perception"))
+        X_WO_est = perceived_pose(station, seed, noise)
     plan, error = plan_or_failure(station, primitive, X_WO_est)
     t_planned = time.perf_counter()
+    piece = setup.piece
     record = TrialRecord(
-        scene=spec.name,
+        scene=setup.scene.name,
         food=piece.name,
         action=action,
         seed=seed,
@@ -286,18 +273,21 @@ def _run(
         wall_plan_s=t_planned - t_built,
     )
     if plan is not None:
-        simulate_plan(station, plan, config, record, log)
+        simulate_plan(station, plan, config, record, log, recorder)
     record.wall_sim_s = time.perf_counter() - t_planned
     record.wall_time_s = time.perf_counter() - t_start
     return record, observation
 
 
 def simulate_plan(
-    station, plan, config: ExecutionConfig, record: TrialRecord, log: TrialLog | None = None
+    station,
+    plan,
+    config: ExecutionConfig,
+    record: TrialRecord,
+    log: TrialLog | None = None,
+    recorder=None,
 ) -> TrialRecord:
     """Follow ``plan`` on ``station`` and fill the outcome fields of ``record``."""
-    from pydrake.systems.analysis import Simulator
-
     plant = station.plant
     skewer = station.skewer
     context = station.create_context()
@@ -308,18 +298,14 @@ def simulate_plan(
     t_end = plan.duration - t0 + config.hold_s
     lift_end = plan.duration - t0
     dt = station.scene.plant.time_step
-    setpoint = sampled_setpoint(plan, t0, t_end, dt)
-    plant.SetPositions(pc, station.arm_instance, setpoint(0.0)[0])
-    station.arm_command.setpoint = setpoint
+    setpoint = setpoint_trajectory(plan, t0, t_end, dt)
+    plant.SetPositions(pc, station.arm_instance, setpoint.value(0.0).ravel())
+    station.arm.follow(setpoint)
     simulator = Simulator(station.diagram, context)
-    if station.meshcat is not None:
-        station.meshcat.StartRecording(set_visualizations_while_recording=False)
+    if recorder is not None:
+        recorder.start()
     simulator.Initialize()
-    support_z = station.support_height_m()
-    points_O = station.food.surface_points()
-    fork = plant.GetBodyByName("fork_mount")
-    held_since = p_FO_start = None
-    diverged = False
+    monitor = AcquisitionMonitor(station, config.criteria(), lift_end, dt)
     n_steps = int(math.ceil(t_end / dt - 1e-9))
     if log is not None:
         log.phases = {
@@ -328,76 +314,56 @@ def simulate_plan(
             if p.t0 + p.duration > t0
         }
         log.phases["hold"] = (lift_end, t_end)
-    for k in range(1, n_steps + 1):
-        t = k * dt
-        tic = time.perf_counter()
-        try:
-            simulator.AdvanceTo(t)
-        except RuntimeError:  # Drake reports non-finite poses as a RuntimeError
-            diverged = True
-            break
-        finally:
-            record.wall_advance_s += time.perf_counter() - tic
-        state = plant.GetPositionsAndVelocities(pc)
-        V_WO = station.food_body.EvalSpatialVelocityInWorld(pc)
-        if (
-            not np.all(np.isfinite(state))
-            or np.linalg.norm(V_WO.translational()) > config.max_food_speed_m_s
-        ):
-            diverged = True
-            break
-        if skewer is not None:
+    gc_was_enabled = gc.isenabled()
+    gc.disable()  # the loop makes no reference cycles; the collector's passes cost ~3%
+    try:
+        for k in range(1, n_steps + 1):
+            t = k * dt
             tic = time.perf_counter()
-            skewer.update(context, t)
-            record.wall_skewer_s += time.perf_counter() - tic
-        if film is not None:
-            pull = float(np.linalg.norm(film.force_W(film_context)))
-            record.peak_film_n = max(record.peak_film_n, pull)
-        if t >= lift_end - 1e-9:
-            X_WO = station.food_body.EvalPoseInWorld(pc)
-            R_WO = X_WO.rotation().matrix()
-            lowest = float(np.min(R_WO[2] @ points_O.T) + X_WO.translation()[2])
-            p_FO = (fork.EvalPoseInWorld(pc).inverse() @ X_WO).translation()
-            p_FO_start = p_FO if p_FO_start is None else p_FO_start
-            with_fork = np.linalg.norm(p_FO - p_FO_start) < config.with_fork_drift_m
-            high = lowest - support_z >= config.success_height_m
-            if high and with_fork and (skewer is None or skewer.num_inside() > 0):
-                held_since = t if held_since is None else held_since
-            else:
-                held_since = None
-        if log is not None and k % config.log_every_steps == 0:
-            _log_step(log, station, pc, t, support_z)
-    if station.meshcat is not None:
-        station.meshcat.StopRecording()
-        station.meshcat.PublishRecording()
+            try:
+                simulator.AdvanceTo(t)
+            except RuntimeError:  # Drake reports non-finite poses as a RuntimeError
+                monitor.diverged = True
+                break
+            finally:
+                record.wall_advance_s += time.perf_counter() - tic
+            if monitor.check_divergence(pc):
+                break
+            if skewer is not None:
+                tic = time.perf_counter()
+                skewer.update(context, t)
+                record.wall_skewer_s += time.perf_counter() - tic
+            if film is not None:
+                pull = float(np.linalg.norm(film.force_W(film_context)))
+                record.peak_film_n = max(record.peak_film_n, pull)
+            monitor.observe(t, pc)
+            if recorder is not None:
+                recorder.step(t, station, pc)
+            if log is not None and k % config.log_every_steps == 0:
+                _log_step(log, station, pc, t, monitor.support_z)
+    finally:
+        if gc_was_enabled:
+            gc.enable()
+    if recorder is not None:
+        recorder.stop()
     record.sim_time_s = float(simulator.get_context().get_time())
     X_WO = station.food_body.EvalPoseInWorld(pc)
-    record.final_height_mm = 1000 * float(X_WO.translation()[2] - support_z)
-    held_throughout = held_since is not None and held_since - lift_end < 1.5 * dt
-    _fill_outcome(record, skewer, diverged, held_throughout)
+    record.final_height_mm = 1000 * float(X_WO.translation()[2] - monitor.support_z)
+    _fill_outcome(record, skewer, monitor)
     return record
 
 
-def sampled_setpoint(plan, t0: float, t_end: float, dt: float):
-    """The plan's setpoint from ``t0`` on as a C++ cubic Hermite spline (time shifted to 0).
+def setpoint_trajectory(plan, t0: float, t_end: float, dt: float) -> PiecewisePolynomial:
+    """The plan's joint positions from ``t0`` on as a C++ cubic Hermite spline (time
+    shifted to 0), for :meth:`ArmDrive.follow <manipulation.arm.ArmDrive.follow>`.
 
     The plan is sampled once at the plant's step (positions and velocities, exact at
     every step the simulation takes) instead of evaluating the planner's Python
     trajectory objects at every step: same setpoints, a fraction of the cost.
     """
-    from pydrake.trajectories import PiecewisePolynomial
-
     times = np.arange(0.0, t_end + 2 * dt, dt)
     q, v, _, _ = plan.sample(times + t0)
-    position = PiecewisePolynomial.CubicHermite(times, q.T, v.T)
-    velocity = position.derivative(1)
-    last = float(times[-1])
-
-    def setpoint(t: float):
-        t = min(max(t, 0.0), last)
-        return position.value(t).ravel(), velocity.value(t).ravel()
-
-    return setpoint
+    return PiecewisePolynomial.CubicHermite(times, q.T, v.T)
 
 
 def _log_step(log: TrialLog, station, pc, t: float, support_z: float) -> None:
@@ -405,11 +371,11 @@ def _log_step(log: TrialLog, station, pc, t: float, support_z: float) -> None:
     force = 0.0
     if skewer is not None:
         contact = skewer.tine_forces_on_food(pc)
-        for tine in skewer.tines:
+        for i, tine in enumerate(skewer.tines):
             if tine.state == "inside":
-                force += float(np.linalg.norm(skewer.coupling_force_now(tine, pc)))
+                force += float(np.linalg.norm(skewer.coupling_force_now(i, pc)))
             else:
-                force += float(np.linalg.norm(contact[tine.name]))
+                force += float(np.linalg.norm(contact[i]))
     log.t.append(t)
     log.tine_force_n.append(force)
     log.food_height_m.append(
@@ -420,29 +386,17 @@ def _log_step(log: TrialLog, station, pc, t: float, support_z: float) -> None:
     )
 
 
-def _fill_outcome(record, skewer, diverged, held_throughout) -> None:
+def _fill_outcome(record: TrialRecord, skewer, monitor: AcquisitionMonitor) -> None:
     if skewer is not None:
-        record.peak_force_n = max((t.peak_force_n for t in skewer.tines), default=0.0)
+        tines = skewer.tines
+        record.peak_force_n = max((t.peak_force_n for t in tines), default=0.0)
         record.insert_depth_mm = 1000 * max(
-            (t.depth_m for t in skewer.tines if t.t_puncture is not None), default=0.0
+            (t.depth_m for t in tines if t.t_puncture is not None), default=0.0
         )
-        punctures = [t.t_puncture for t in skewer.tines if t.t_puncture is not None]
-        releases = [t.t_release for t in skewer.tines if t.t_release is not None]
+        punctures = [t.t_puncture for t in tines if t.t_puncture is not None]
+        releases = [t.t_release for t in tines if t.t_release is not None]
         record.tines_punctured = len(punctures)
         record.t_puncture_s = min(punctures) if punctures else None
         record.t_release_s = max(releases) if releases else None
         record.events = [asdict(e) for e in skewer.events]
-    if diverged:
-        record.success, record.reason = False, "sim_diverged"
-        return
-    if held_throughout:
-        record.success, record.reason = True, "success"
-        return
-    record.success = False
-    if skewer is None or not skewer.any_touched():
-        record.reason = "missed"
-    elif not skewer.any_punctured():
-        record.reason = "pushed_away"
-    else:
-        reasons = [t.release_reason for t in skewer.tines if t.release_reason]
-        record.reason = "tore_off" if "tore_off" in reasons else "slipped_off"
+    record.success, record.reason = monitor.outcome()

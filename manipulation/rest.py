@@ -10,10 +10,11 @@ import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from pydrake.systems.analysis import Simulator
 
-from manipulation.foods import get_food, sample_food
-from manipulation.scene_spec import load_scene, sample_food_pose
-from manipulation.seeding import stream
+from manipulation.contacts import contact_pairs, touching
+from manipulation.station import StationOptions
+from manipulation.trial_setup import setup_trial, station_for
 
 
 @dataclass(frozen=True)
@@ -52,17 +53,11 @@ def simulate_rest(
     camera: bool = False,
 ) -> RestReport:
     """Build the scene with the food, simulate ``duration_s`` s and report settling."""
-    from pydrake.systems.analysis import Simulator
-
-    from manipulation.contacts import contact_pairs, touching
-    from manipulation.station import StationOptions, build_station
-
-    scene = load_scene(scene_name)
-    food = sample_food(get_food(food_name), stream(seed, "food_params"))
-    X_PO = sample_food_pose(scene, food, stream(seed, "food_pose"))
+    setup = setup_trial(scene_name, food_name, seed)
+    scene, food = setup.scene, setup.piece
     t0 = time.perf_counter()
     options = StationOptions() if camera else StationOptions(camera=None)
-    station = build_station(scene, food, X_PO, options)
+    station = station_for(setup, options, fresh=True)  # a fresh build: its time is reported
     build_time = time.perf_counter() - t0
 
     context = station.create_context()

@@ -8,6 +8,7 @@ C camera.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,7 +30,7 @@ from pydrake.geometry import (
     Role,
     RoleAssign,
 )
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import LoadModelDirectivesFromString, ProcessModelDirectives
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -47,11 +48,12 @@ from manipulation.adhesion import (
     FilmSupport,
     WetAdhesion,
 )
-from manipulation.arm import ArmCommand, ArmConfig, GravityFeedforward, hold
+from manipulation.arm import ArmConfig, ArmDrive
 from manipulation.assets import make_parser
 from manipulation.backing import Backing, CompliantSupport
+from manipulation.errors import ConfigError
 from manipulation.foods import FoodInstance
-from manipulation.scene_spec import PLATE_WELL_RADIUS_M, SceneSpec
+from manipulation.scene_spec import PLATE_WELL_RADIUS_M, SceneSpec, food_surface_height_m
 from manipulation.skewer import SkewerConfig, SkewerModel
 
 RENDERER = "vtk"
@@ -98,11 +100,9 @@ class Station:
     X_WO_initial: RigidTransform
     arm_instance: object
     food_body: object
-    arm_command: ArmCommand
+    arm: ArmDrive
     camera: RgbdSensor | None
     options: StationOptions
-    meshcat: object | None = None
-    visualizer: object | None = None
     skewer: SkewerModel | None = None
     adhesion: WetAdhesion | None = None
     handles: dict = field(default_factory=dict)
@@ -113,8 +113,6 @@ class Station:
 
     def support_height_m(self) -> float:
         """Height (W) of the surface the food rests on: the plate's well or the bed's top."""
-        from manipulation.scene_spec import food_surface_height_m
-
         X_WP = _frame(self.plant, self.scene.plate_frame).CalcPoseInWorld(
             self.plant.CreateDefaultContext()
         )
@@ -171,7 +169,7 @@ class Station:
         plant.SetDefaultFloatingBaseBodyPose(self.food_body, X_WO)
         self.handles["M_OOo_O"] = food.spatial_inertia()
         self.food, self.X_WO_initial = food, X_WO
-        self.arm_command.setpoint = hold(np.array(self.options.arm.ready_positions))
+        self.arm.hold(self.options.arm.ready_positions)
         if self.skewer is not None:
             self.skewer.set_food(food)
         if self.adhesion is not None:
@@ -180,8 +178,6 @@ class Station:
 
 def _rotation_looking_at(p_EC: np.ndarray, p_Etarget: np.ndarray):
     """R_EC for a camera at p_EC whose +z (optical axis) points at p_Etarget, +y roughly -z_E."""
-    from pydrake.math import RotationMatrix
-
     z = p_Etarget - p_EC
     z = z / np.linalg.norm(z)
     x = np.cross(np.array([0.0, 1.0, 0.0]), z)
@@ -263,8 +259,6 @@ def _add_bed(plant, scene: SceneSpec, plate_frame):
 
 def _frame(plant, scoped_name: str):
     """A frame by its scoped name ``model::frame`` (or a plain unique frame name)."""
-    from manipulation.errors import ConfigError
-
     model, _, name = scoped_name.rpartition("::")
     try:
         if model:
@@ -302,9 +296,13 @@ def build_station(
     food: FoodInstance,
     X_PO: RigidTransform,
     options: StationOptions = StationOptions(),
-    meshcat=None,
+    decorate: Callable | None = None,
 ) -> Station:
-    """Build the diagram for ``food`` at pose X_PO (plate frame) in ``scene``."""
+    """Build the diagram for ``food`` at pose X_PO (plate frame) in ``scene``.
+
+    ``decorate(builder, plant, scene_graph)``, if given, adds systems of its own before the
+    diagram is built (a replay's visualizers: manipulation/replay.py).
+    """
     builder = DiagramBuilder()
     plant_config = MultibodyPlantConfig(
         time_step=scene.plant.time_step,
@@ -316,8 +314,6 @@ def build_station(
     ProcessModelDirectives(LoadModelDirectivesFromString(scene.directives_yaml), make_parser(plant))
     arm_cfg = options.arm
     if not plant.HasModelInstanceNamed(arm_cfg.model_instance):
-        from manipulation.errors import ConfigError
-
         raise ConfigError("arm.model_instance", arm_cfg.model_instance, "a model in the scene")
     arm = plant.GetModelInstanceByName(arm_cfg.model_instance)
     plate_frame = _frame(plant, scene.plate_frame)
@@ -352,23 +348,14 @@ def build_station(
     if options.adhesion is not None:
         adhesion = _add_adhesion(builder, plant, food_body, food, scene, X_WP, options.adhesion)
 
-    command = builder.AddSystem(ArmCommand(len(joints), hold(np.array(arm_cfg.ready_positions))))
-    command.set_name("arm_command")
-    gravity = builder.AddSystem(GravityFeedforward(plant, arm))
-    gravity.set_name("gravity_feedforward")
-    builder.Connect(command.get_output_port(0), plant.get_desired_state_input_port(arm))
-    builder.Connect(command.get_output_port(0), gravity.get_input_port(0))
-    builder.Connect(gravity.get_output_port(0), plant.get_actuation_input_port(arm))
+    drive = ArmDrive(builder, plant, arm, arm_cfg.ready_positions)
 
     camera = None
     if options.camera is not None:
         camera = _add_camera(builder, plant, scene_graph, arm, options.camera)
 
-    visualizer = None
-    if meshcat is not None:
-        from manipulation.replay import add_meshcat
-
-        visualizer = add_meshcat(builder, plant, scene_graph, meshcat)
+    if decorate is not None:
+        decorate(builder, plant, scene_graph)
     diagram = builder.Build()
     diagram.set_name(f"bitesim_{scene.name}_{food.name}")
     return Station(
@@ -380,11 +367,9 @@ def build_station(
         X_WO_initial=X_WO,
         arm_instance=arm,
         food_body=food_body,
-        arm_command=command,
+        arm=drive,
         camera=camera,
         options=options,
-        meshcat=meshcat,
-        visualizer=visualizer,
         skewer=skewer,
         adhesion=adhesion,
         handles={"X_WP": X_WP, "M_OOo_O": food_body.default_spatial_inertia()},

@@ -1,42 +1,47 @@
 """The slot (kerf) a pierced tine cuts across itself: no tissue is left inside it to bear on.
 
-Unit tests of ``SkewerModel._kerf_shift``, the lateral part of the coupling update, on a
-model with only the fields it reads (no plant needed).
+Unit tests of :func:`manipulation.tines.kerf_shift`, the lateral part of the coupling update,
+on plain tine state (no plant needed).
 """
 
 from __future__ import annotations
-
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from manipulation.skewer import SkewerConfig, SkewerModel, TineState
+from manipulation.tines import FoodMechanics, SkewerConfig, TineGeometry, TineState, kerf_shift
 
 K = SkewerConfig().rod_stiffness_n_m
 TEAR_PA, WIDTH_M, DEPTH_M = 5.0e4, 0.0025, 0.010
 BEARING_N = TEAR_PA * WIDTH_M * DEPTH_M  # 1.25 N
 
 
-def _model() -> SkewerModel:
-    model = SkewerModel.__new__(SkewerModel)
-    model.food = SimpleNamespace(tear_strength_pa=TEAR_PA)
-    model.config = SkewerConfig()
-    model.lamina_m = None  # a bulky piece, not a leaf
-    return model
+GEOMETRY = TineGeometry(
+    "tine_0", np.zeros(3), np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]),
+    WIDTH_M, 0.002, 0.035,
+)  # fmt: skip
+
+
+def _model() -> FoodMechanics:
+    """A bulky piece (not a leaf) with only the tear strength the kerf reads."""
+    return FoodMechanics(
+        puncture_force_n=1.0, puncture_strength_pa=1e5, shear_strength_pa=1e3,
+        tear_strength_pa=TEAR_PA, lamina_m=None, hull=np.zeros((0, 4)),
+    )  # fmt: skip
 
 
 def _tine(q=(0.0, 0.0, 0.0), start=None) -> TineState:
-    tine = TineState("tine_0", None, np.zeros(3), np.array([0.0, 0.0, 1.0]), WIDTH_M, 0.002, 0.035)
+    tine = TineState()
     tine.Q_O = np.array(q, dtype=float)
     tine.kerf_O = (np.array(start if start is not None else q, dtype=float), tine.Q_O.copy())
     return tine
 
 
-def _shift(model, tine, lateral):
-    return model._kerf_shift(tine, np.array(lateral, dtype=float), DEPTH_M)
+def _shift(mechanics, tine, lateral):
+    lateral = np.array(lateral, dtype=float)
+    return kerf_shift(GEOMETRY, tine, lateral, DEPTH_M, mechanics, SkewerConfig())
 
 
 def test_below_the_bearing_capacity_the_tissue_holds_elastically():

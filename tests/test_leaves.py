@@ -7,6 +7,7 @@ tines go through it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -15,7 +16,14 @@ import pytest
 from manipulation.backing import Backing, CompliantSupport, punch_radius_m
 from manipulation.execute import run_trial
 from manipulation.foods import food_names, get_food, nominal_food
-from manipulation.skewer import SkewerConfig, SkewerModel
+from manipulation.tines import (
+    FoodMechanics,
+    SkewerConfig,
+    bearing_depth,
+    inside_food,
+    perforates,
+    tissue_depth,
+)
 
 LEAVES = [f for f in food_names() if get_food(f).shape == "leaf"]
 BED = CompliantSupport(0.012, (0.045, 0.035), 5.0e4)
@@ -53,31 +61,28 @@ def test_punch_radius_has_the_tip_area():
     assert math.isclose(math.pi * punch_radius_m(1.5e-6) ** 2, 1.5e-6)
 
 
-def _leaf_model(name: str) -> SkewerModel:
-    """A skewer model with only the fields the leaf rules read (no plant needed)."""
-    model = SkewerModel.__new__(SkewerModel)
-    model.food = nominal_food(get_food(name))
-    model.config = SkewerConfig()
-    model.lamina_m = model.food.lamina_thickness_m if model.food.shape == "leaf" else None
-    model.backing = _backing()
-    model._hull = None
-    return model
+def _leaf_model(name: str) -> FoodMechanics:
+    """The mechanics of the nominal piece of ``name`` on the lettuce-bed scene's backing."""
+    return FoodMechanics.of(nominal_food(get_food(name)), SkewerConfig(), _backing())
+
+
+CONFIG = SkewerConfig()
 
 
 @pytest.mark.parametrize("food", LEAVES)
 def test_a_leaf_is_pierced_over_the_bed_but_not_over_the_plate(food):
     model = _leaf_model(food)
-    assert model.perforates(np.array([0.0, 0.0, 0.015]))  # over the bed
-    assert not model.perforates(np.array([0.07, 0.0, 0.005]))  # over the glazed plate
-    model.backing = None  # no support known: as before, it yields
-    assert model.perforates(np.array([0.07, 0.0, 0.005]))
+    assert perforates(model, CONFIG, np.array([0.0, 0.0, 0.015]))  # over the bed
+    assert not perforates(model, CONFIG, np.array([0.07, 0.0, 0.005]))  # over the glazed plate
+    unknown = dataclasses.replace(model, backing=None)  # no support known: it yields
+    assert perforates(unknown, CONFIG, np.array([0.07, 0.0, 0.005]))
 
 
 @pytest.mark.parametrize("food", ["apple", "banana"])
 def test_a_bulky_piece_is_pierced_wherever_it_lies(food):
     model = _leaf_model(food)
     assert model.lamina_m is None
-    assert model.perforates(np.array([0.07, 0.0, 0.005]))
+    assert perforates(model, CONFIG, np.array([0.07, 0.0, 0.005]))
 
 
 @pytest.mark.parametrize("food", LEAVES)
@@ -85,22 +90,22 @@ def test_a_leaf_holds_and_bears_over_its_lamina_only(food):
     model = _leaf_model(food)
     lamina = model.lamina_m
     assert 2e-4 <= lamina <= 6e-4  # [LEAF]: 0.2-0.6 mm
-    assert model._tissue_depth(0.004) == lamina and model._tissue_depth(1e-4) == 1e-4
-    assert model._bearing_depth(0.004) == lamina
+    assert tissue_depth(model, 0.004) == lamina and tissue_depth(model, 1e-4) == 1e-4
+    assert bearing_depth(model, CONFIG, 0.004) == lamina
     bulky = _leaf_model("apple")
-    assert bulky._tissue_depth(0.004) == 0.004
-    assert bulky._bearing_depth(1e-4) == SkewerConfig().tip_engagement_m
+    assert tissue_depth(bulky, 0.004) == 0.004
+    assert bearing_depth(bulky, CONFIG, 1e-4) == CONFIG.tip_engagement_m
 
 
 @pytest.mark.parametrize("food", LEAVES)
 def test_a_slot_through_the_slab_is_no_tear_but_one_past_the_outline_is(food):
     model = _leaf_model(food)
-    x, y, z = model.food.dims_m
-    assert model._inside_food(np.array([0.0, 0.0, -z]))  # below the slab: still in the leaf
-    assert not model._inside_food(np.array([0.51 * x, 0.0, 0.0]))  # past its edge
-    assert not model._inside_food(np.array([0.0, 0.51 * y, -z]))
+    x, y, z = nominal_food(get_food(food)).dims_m
+    assert inside_food(model, np.array([0.0, 0.0, -z]))  # below the slab: still in the leaf
+    assert not inside_food(model, np.array([0.51 * x, 0.0, 0.0]))  # past its edge
+    assert not inside_food(model, np.array([0.0, 0.51 * y, -z]))
     box = _leaf_model("celery")
-    assert not box._inside_food(np.array([0.0, 0.0, -box.food.dims_m[2]]))
+    assert not inside_food(box, np.array([0.0, 0.0, -nominal_food(get_food("celery")).dims_m[2]]))
 
 
 @pytest.mark.parametrize("food", LEAVES)

@@ -65,11 +65,7 @@ def press_tines(station, depth_max_m=0.005, speed_m_s=0.01):
     duration = (0.002 + depth_max_m) / speed_m_s
     times = np.linspace(0.0, duration, len(knots))
     traj = PiecewisePolynomial.FirstOrderHold(times, np.array(knots).T)
-    velocity = traj.derivative(1)
-    station.arm_command.setpoint = lambda t: (
-        traj.value(min(t, duration)).ravel(),
-        velocity.value(min(t, duration - 1e-9)).ravel(),
-    )
+    station.arm.follow(traj)
     context = station.create_context()
     pc = plant.GetMyContextFromRoot(context)
     plant.SetPositions(pc, station.arm_instance, knots[0])

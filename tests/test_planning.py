@@ -11,15 +11,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from manipulation.execute import setpoint_trajectory
 from manipulation.planning import (
     PlanningConfig,
     PlanningError,
-    build_trial_station,
     plan_primitive,
-    plan_trial,
     stroke_deviation,
 )
 from manipulation.primitives import ACTIONS, PerceptionNoise, get_primitive
+from manipulation.trial_setup import build_trial_station, plan_trial
 
 RATE = 1000.0
 DT = 1.0 / RATE
@@ -275,13 +275,13 @@ def test_cli_plan_bad_field_is_one_line_error(tmp_path, capsys):
 
 
 def test_station_follows_the_plan_to_the_start_of_the_stroke():
-    """The plan drives the station's PD arm (ArmCommand.setpoint): the simulated tine tip
+    """The plan drives the station's PD arm (ArmDrive.follow): the simulated tine tip
     follows the planned trace through the move and the first part of the entry stroke."""
     from pydrake.systems.analysis import Simulator
 
     tp = trial("isolated", "carrot", "TV-0", 3)
     st_, plan = tp.station, tp.plan
-    st_.arm_command.setpoint = plan.setpoint
+    st_.arm.follow(setpoint_trajectory(plan, 0.0, plan.duration, st_.scene.plant.time_step))
     context = st_.create_context()
     pc = st_.plant.GetMyContextFromRoot(context)
     st_.plant.SetPositions(pc, st_.arm_instance, plan.sample([0.0])[0][0])
@@ -294,7 +294,7 @@ def test_station_follows_the_plan_to_the_start_of_the_stroke():
         tip = st_.tine_tip_frame().CalcPoseInWorld(pc).translation()
         worst = max(worst, float(np.linalg.norm(tip - plan.tip_trace([t])[0])))
     assert worst < 2e-3, worst  # measured 0.84 mm (PD lag of the JACO2 gains)
-    st_.arm_command.setpoint = lambda t: (plan.sample([0.0])[0][0], np.zeros(6))
+    st_.arm.hold(plan.sample([0.0])[0][0])
 
 
 @pytest.mark.parametrize("action", ["VS-0", "TA-90"])

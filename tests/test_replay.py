@@ -31,6 +31,11 @@ PROBE = (
     "<script>setTimeout(()=>{const r={errors:window.__errors};try{const v=window.viewer;"
     "let n=0;v.scene.traverse(()=>n++);r.nodes=n;r.duration=v.animator.duration;"
     "r.actions=v.animator.actions.length;"
+    # The animated paths (root to object) and what each animates.
+    "r.tracks={};for(const a of v.animator.actions){let p=[],o=a.getRoot();"
+    "while(o){p.unshift(o.name);o=o.parent}"
+    "r.tracks[p.join('/')]=a.getClip().tracks.map(t=>t.name).join(',')}"
+    "r.camera=[v.camera.position.x,v.camera.position.y,v.camera.position.z];"
     # Render one frame and count the colours of a thumbnail of the WebGL canvas.
     "v.renderer.render(v.scene,v.camera);const g=document.createElement('canvas');"
     "g.width=64;g.height=48;const x=g.getContext('2d');"
@@ -88,3 +93,27 @@ def test_replay_loads_scene_and_animation_in_headless_chromium(replay, tmp_path)
     assert report["actions"] > 0  # animated objects
     assert report["duration"] == pytest.approx(record.sim_time_s, abs=0.05)
     assert report["colours"] > 30  # a rendered scene, not a blank canvas
+    tracks = report["tracks"]
+    # Drake's ContactVisualizer arrows survive the recording (the food on the plate).
+    assert any("contact_forces/hydroelastic" in p and "force_C_W" in p for p in tracks), tracks
+    for tine in ("tine_0", "tine_1", "tine_2", "tine_3"):
+        base = f"Scene/tine_state/{tine}"
+        assert ".position" in tracks[base]  # the marker follows the tine tip
+        for state in ("free", "inside", "released"):  # its state as colour
+            assert tracks[f"{base}/{state}"] == ".visible"
+        assert ".scale" in tracks[f"{base}/force/cylinder"]  # its force as an arrow
+    # Framed on the plate (three.js is y-up: Drake's (x, y, z) is (x, z, -y) there).
+    x, up, minus_y = report["camera"]
+    plate = (0.0, -0.40, 0.02)
+    distance = ((x - plate[0]) ** 2 + (-minus_y - plate[1]) ** 2 + (up - plate[2]) ** 2) ** 0.5
+    assert distance < 0.5, report["camera"]
+
+
+def test_the_replay_records_the_trial_run_trial_runs(replay):
+    """The replay builds its own diagram with the visualizers; the physics is the same."""
+    from manipulation.execute import run_trial
+
+    record, _ = replay
+    plain = run_trial("isolated", "apple", "VS-90", 0)
+    keys = ("success", "reason", "peak_force_n", "insert_depth_mm", "final_height_mm", "events")
+    assert {k: getattr(record, k) for k in keys} == {k: getattr(plain, k) for k in keys}

@@ -45,9 +45,10 @@ def plan_report(args) -> tuple[dict, object]:
     """Plan the trial of ``args``; (report dict, TrialPlan)."""
     from manipulation.errors import ConfigError
     from manipulation.foods import get_food
-    from manipulation.planning import build_trial_station, plan_trial, stroke_deviation
+    from manipulation.planning import stroke_deviation
     from manipulation.primitives import PerceptionNoise, get_primitive
     from manipulation.scene_spec import load_scene
+    from manipulation.trial_setup import build_trial_station, plan_trial
 
     if args.seed < 0:
         raise ConfigError("--seed", args.seed, "a non-negative integer")

@@ -77,21 +77,8 @@ def run(args: argparse.Namespace) -> int:
 def _render(scene_name: str, food_name: str, seed: int, out_dir: str) -> str:
     from pathlib import Path
 
-    from manipulation.camera import render_rgbd, save_rgbd_png
-    from manipulation.foods import get_food, sample_food
-    from manipulation.kinematics import pregrasp_positions
-    from manipulation.scene_spec import load_scene, sample_food_pose
-    from manipulation.seeding import stream
-    from manipulation.station import build_station
+    from manipulation.camera import save_rgbd_png
+    from manipulation.execute import render_observation
 
-    scene = load_scene(scene_name)
-    food = sample_food(get_food(food_name), stream(seed, "food_params"))
-    station = build_station(scene, food, sample_food_pose(scene, food, stream(seed, "food_pose")))
-    context = station.create_context()
-    station.plant.SetPositions(
-        station.plant.GetMyContextFromRoot(context),
-        station.arm_instance,
-        pregrasp_positions(station),
-    )
-    rgb, depth = render_rgbd(station, context)
+    rgb, depth = render_observation(scene_name, food_name, seed)
     return str(save_rgbd_png(rgb, depth, Path(out_dir) / f"{scene_name}_{food_name}_{seed}.png"))

@@ -64,8 +64,9 @@ class Phase:
 class Plan:
     """A planned primitive: joint q, q', q'', q''' at any time, and the planned tip trace.
 
-    ``setpoint`` is the function an :class:`~manipulation.arm.ArmCommand` follows. Before 0
-    and after ``duration`` the plan holds its first / last configuration at rest.
+    The arm follows it through :func:`manipulation.execute.setpoint_trajectory` (sampled at
+    the plant's step). Before 0 and after ``duration`` the plan holds its first / last
+    configuration at rest.
     """
 
     primitive: object
@@ -117,10 +118,6 @@ class Plan:
         if first.spline is None:
             return first.q_hold
         return np.asarray(first.spline(first.path.path_interval[0]), float)
-
-    def setpoint(self, t: float):
-        q, v, _, _ = self.sample([t])
-        return q[0], v[0]
 
     def tip_trace(self, t):
         """The planned tine-tip positions (W) at times t: the strokes' lines exactly."""

@@ -1,0 +1,106 @@
+"""The success judgement of a trial: one object that watches the simulation step by step.
+
+:class:`AcquisitionMonitor` is called after every plant step (and after the skewer's
+update). It stops the run when the simulation diverges and, once the lift is over, checks
+the issue's definition of success: the food's lowest point at least ``success_height_m``
+above its support, moving with the fork (drift seen from the fork below
+``with_fork_drift_m``) and held by at least one tine, from the end of the lift through the
+whole hold. :func:`failure_reason` names a failure from the skewer's history.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+REASONS = (
+    "success",
+    "missed",
+    "pushed_away",
+    "slipped_off",
+    "tore_off",
+    "planning_failed",
+    "sim_diverged",
+)
+
+
+@dataclass(frozen=True)
+class SuccessCriteria:
+    """What counts as an acquisition (see ``ExecutionConfig``, which carries these)."""
+
+    success_height_m: float = 0.03
+    with_fork_drift_m: float = 0.01
+    max_food_speed_m_s: float = 5.0
+
+
+class AcquisitionMonitor:
+    """Watches one trial: divergence every step, the hold from ``lift_end`` (s) on."""
+
+    def __init__(self, station, criteria: SuccessCriteria, lift_end: float, dt: float):
+        self.criteria = criteria
+        self.lift_end = lift_end
+        self.dt = dt
+        self._plant = station.plant
+        self._food = station.food_body
+        self._fork = station.plant.GetBodyByName("fork_mount")
+        self._skewer = station.skewer
+        self.support_z = station.support_height_m()
+        self._points_O = station.food.surface_points()
+        self._p_FO_start = None
+        self.held_since: float | None = None
+        self.diverged = False
+
+    def check_divergence(self, pc) -> bool:
+        """Whether the state after this step is non-finite or the food flies off; a
+        diverged run is never a success."""
+        state = self._plant.GetPositionsAndVelocities(pc)
+        V_WO = self._food.EvalSpatialVelocityInWorld(pc)
+        if (
+            not np.all(np.isfinite(state))
+            or np.linalg.norm(V_WO.translational()) > self.criteria.max_food_speed_m_s
+        ):
+            self.diverged = True
+        return self.diverged
+
+    def observe(self, t: float, pc) -> None:
+        """Judge the state at time ``t`` (after the skewer's update of this step)."""
+        if t < self.lift_end - 1e-9:
+            return
+        X_WO = self._food.EvalPoseInWorld(pc)
+        R_WO = X_WO.rotation().matrix()
+        lowest = float(np.min(R_WO[2] @ self._points_O.T) + X_WO.translation()[2])
+        p_FO = (self._fork.EvalPoseInWorld(pc).inverse() @ X_WO).translation()
+        self._p_FO_start = p_FO if self._p_FO_start is None else self._p_FO_start
+        with_fork = np.linalg.norm(p_FO - self._p_FO_start) < self.criteria.with_fork_drift_m
+        high = lowest - self.support_z >= self.criteria.success_height_m
+        skewer = self._skewer
+        if high and with_fork and (skewer is None or skewer.num_inside() > 0):
+            self.held_since = t if self.held_since is None else self.held_since
+        else:
+            self.held_since = None
+
+    @property
+    def held_throughout(self) -> bool:
+        """Held from the end of the lift (within a step) to now."""
+        return self.held_since is not None and self.held_since - self.lift_end < 1.5 * self.dt
+
+    def outcome(self) -> tuple[bool, str]:
+        """(success, reason) of the trial so far."""
+        if self.diverged:
+            return False, "sim_diverged"
+        if self.held_throughout:
+            return True, "success"
+        return False, failure_reason(self._skewer)
+
+
+def failure_reason(skewer) -> str:
+    """Why the food was not acquired, from the skewer's history: never touched (missed),
+    touched but never pierced (pushed_away), or pierced and lost: tore_off if any tine tore
+    out, else slipped_off."""
+    if skewer is None or not skewer.any_touched():
+        return "missed"
+    if not skewer.any_punctured():
+        return "pushed_away"
+    reasons = [t.release_reason for t in skewer.tines if t.release_reason]
+    return "tore_off" if "tore_off" in reasons else "slipped_off"

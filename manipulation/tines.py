@@ -1,0 +1,506 @@
+"""The skewer's mechanics as plain data and Drake-free functions: puncture, holding, slip,
+cutting (the kerf), edge splitting and laminas.
+
+Everything here is a function of a tine's state (:class:`TineState`, plain data), its fixed
+geometry (:class:`TineGeometry`), the fork's and food's kinematics (:class:`Kinematics`,
+numpy arrays), the contact force the plant reported and the food's strengths
+(:class:`FoodMechanics`). :func:`step_tine` advances one tine by one step: it updates the
+state it is given and returns the events it saw and the :class:`Actions` the Drake driver
+(:class:`manipulation.skewer.SkewerModel`) must apply: switch the tine's coupling on or off,
+rewrite its rods, filter or restore its contact with the food. No plant is needed to test it
+(tests/test_kerf.py, tests/test_tines.py). Equations and parameters: docs/physics.md; the
+model itself is described in :mod:`manipulation.skewer`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from manipulation.backing import Backing, punch_radius_m
+
+FREE, INSIDE, RELEASED = "free", "inside", "released"
+
+
+@dataclass(frozen=True)
+class SkewerConfig:
+    """Parameters of the skewer model that belong to the fork and the coupling, not to a food.
+
+    tip_area_m2: the area over which a tine tip loads the tissue. A dinner fork's tines
+    taper to a rounded tip of roughly 1.2 x 1.2 mm; puncture force = strength x area.
+    rod_stiffness_n_m / rod_damping_n_s_m: the coupling spring. Stiff enough that holding
+    forces of 0.05-5 N stretch it 0.01-0.5 mm (the food sits still on the tines), soft
+    enough for SAP at 5 ms (stack-notes: stable for 500-1e6 N/m per rod).
+    touch_force_n: a tine touches the food above this contact force.
+    release_clearance_m: after a release the tine-food contact stays filtered until the
+    two are at least this far apart (re-enabling contact inside the food would shoot it);
+    checked every separation_check_steps steps (a signed-distance query costs ~30 us).
+    tip_engagement_m: a pierced tine bears lateral load over at least its tapered tip
+    (~2 mm long), however shallow it is in.
+    moment_lever_m: a second, lateral-only coupling point this far up the tine makes the
+    coupling resist rotation about axes across the tine, as an inserted tine does (one
+    point per tine would let a food swing freely about the line of its tines).
+    split_pressure_ratio: edge splitting. An entering tine wedges the tissue apart with a
+    flank pressure p; the ligament of tissue between the tine and the nearest free surface
+    (length l in direction u) holds it in tension up to the tear strength. It splits when
+    p W(u) > sigma_t l(u), W(u) the tine's width seen from u. The ratio p / sigma_t is
+    taken as 1 (the tissue around a cut hole presses on the tine at most at the stress at
+    which it fails in tension); l is measured tip_engagement_m below the entry point, in
+    split_directions horizontal directions (docs/physics.md).
+    """
+
+    tip_area_m2: float = 1.5e-6
+    rod_lever_m: float = 0.05
+    rod_stiffness_n_m: float = 2.0e3
+    rod_damping_n_s_m: float = 2.0
+    touch_force_n: float = 1e-3
+    release_clearance_m: float = 5e-4
+    separation_check_steps: int = 4
+    tip_engagement_m: float = 0.002
+    moment_lever_m: float = 0.004
+    split_pressure_ratio: float = 1.0
+    split_directions: int = 16
+
+
+@dataclass(frozen=True)
+class TineGeometry:
+    """One tine of the fork, fixed in the fork body frame F: its tip, its unit axis (base to
+    tip), its width direction, its cross-section and length, and the directions of its five
+    coupling rods ((direction in F, on the upper point?), :func:`rod_directions`)."""
+
+    name: str
+    tip_F: np.ndarray
+    axis_F: np.ndarray
+    width_axis_F: np.ndarray
+    width_m: float
+    thickness_m: float
+    length_m: float
+    rods: tuple = ()
+
+    @property
+    def perimeter_m(self) -> float:
+        return 2.0 * (self.width_m + self.thickness_m)
+
+
+@dataclass
+class TineState:
+    """What the model knows about one tine during a trial (plain data; a new trial starts
+    from ``TineState()``)."""
+
+    state: str = FREE
+    entry_O: np.ndarray | None = None  # where the tip first met the food, food frame O
+    Q_O: np.ndarray | None = None  # food-side coupling point at the tip
+    A_F: np.ndarray | None = None  # fork-side coupling point (slides along the tine)
+    Q2_O: np.ndarray | None = None  # food-side point one lever up the tine (moment)
+    kerf_O: tuple | None = None  # (start, front) of the slot the tine has cut, food frame O
+    filtered: bool = False  # its contact with the food is filtered out
+    depth_m: float = 0.0
+    peak_force_n: float = 0.0
+    t_puncture: float | None = None
+    t_release: float | None = None
+    release_reason: str | None = None
+    touched: bool = False
+    slot_moved: bool = False  # Q moved since the last inside-the-food check
+
+
+@dataclass(frozen=True)
+class SkewerEvent:
+    """A change of a tine's state: puncture, slipped_off, tore_off, split (the entering
+    tine split the tissue between it and the surface: a tear at entry) or pinned (it
+    pressed a leaf onto a support that does not yield, without piercing it)."""
+
+    time_s: float
+    tine: str
+    kind: str
+    depth_m: float
+    force_n: float
+
+
+@dataclass
+class Actions:
+    """What the Drake driver must do for one tine after a step.
+
+    couple: True switches the tine's coupling on, False off, None leaves it.
+    write_rods: the coupling points moved: rewrite the rods' parameters.
+    filter_contact: True filters the tine's contact with the food, False restores it.
+    """
+
+    couple: bool | None = None
+    write_rods: bool = False
+    filter_contact: bool | None = None
+
+
+@dataclass(frozen=True)
+class FoodMechanics:
+    """The food-side inputs of the mechanics for one piece.
+
+    Pre-puncture forces come from the softened contact (modulus capped for numerical
+    stability, models/foods.yaml); they are E_contact / E_food of the real ones, so the
+    puncture threshold is scaled alike: the tine pierces at the same depth. A leaf is a
+    lamina (``lamina_m``): only that thickness of tissue holds and bears on a tine, and it
+    is pierced only where its support yields (manipulation/backing.py). ``hull``: the convex
+    hull's facet equations [n, d] (n . p + d <= 0 inside), food frame O.
+    """
+
+    puncture_force_n: float
+    puncture_strength_pa: float
+    shear_strength_pa: float
+    tear_strength_pa: float
+    lamina_m: float | None
+    hull: np.ndarray
+    backing: Backing | None = None
+
+    @classmethod
+    def of(cls, food, config: SkewerConfig, backing: Backing | None = None) -> FoodMechanics:
+        """The mechanics of piece ``food`` (a FoodInstance) on ``backing``."""
+        from scipy.spatial import ConvexHull
+
+        softening = food.contact_modulus_pa / food.hydroelastic_modulus_pa
+        return cls(
+            puncture_force_n=food.puncture_strength_pa * config.tip_area_m2 * softening,
+            puncture_strength_pa=food.puncture_strength_pa,
+            shear_strength_pa=food.shear_strength_pa,
+            tear_strength_pa=food.tear_strength_pa,
+            lamina_m=food.lamina_thickness_m if food.shape == "leaf" else None,
+            hull=ConvexHull(food.surface_points()).equations,
+            backing=backing,
+        )
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Fork (F) and food (O) poses and spatial velocities as numpy arrays, in W."""
+
+    R_WF: np.ndarray
+    p_WF: np.ndarray
+    w_F: np.ndarray
+    v_F: np.ndarray
+    R_WO: np.ndarray
+    p_WO: np.ndarray
+    w_O: np.ndarray
+    v_O: np.ndarray
+
+    def fork_point(self, p_F):
+        return self.R_WF @ p_F + self.p_WF
+
+    def food_point(self, p_O):
+        return self.R_WO @ p_O + self.p_WO
+
+    def to_food(self, p_W):
+        return self.R_WO.T @ (p_W - self.p_WO)
+
+    def fork_velocity(self, p_W):
+        return self.v_F + cross(self.w_F, p_W - self.p_WF)
+
+    def food_velocity(self, p_W):
+        return self.v_O + cross(self.w_O, p_W - self.p_WO)
+
+
+def norm(v) -> float:
+    """Length of a 3-vector (numpy.linalg.norm is slow for tiny arrays)."""
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+def cross(a, b) -> np.ndarray:
+    """3-vector cross product (numpy.cross costs ~40 us a call, this ~1 us)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def rod_directions(axis_F: np.ndarray) -> tuple[tuple[np.ndarray, bool], ...]:
+    """(direction in F, on the upper point?) of a tine's five coupling rods: three
+    orthogonal rods at the tip point, two rods across the tine at the upper point."""
+    a = axis_F / np.linalg.norm(axis_F)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(a, helper)
+    u /= np.linalg.norm(u)
+    w = np.cross(a, u)
+    return ((u, False), (w, False), (a, False), (u, True), (w, True))
+
+
+# -- the food's rules ------------------------------------------------------------------
+
+
+def inside_food(mech: FoodMechanics, p_O) -> bool:
+    """Whether a food-frame point lies inside the (convex) food shape; for a leaf, inside
+    its outline: a lamina's free surface is its edge, and a slot the tine cuts across the
+    slab's thickness stays inside the lamina."""
+    hull = mech.hull
+    if mech.lamina_m is not None:
+        hull = hull[np.abs(hull[:, 2]) < 0.5]
+    return bool(np.all(hull[:, :3] @ p_O + hull[:, 3] <= 1e-9))
+
+
+def perforates(mech: FoodMechanics, config: SkewerConfig, tip_W: np.ndarray) -> bool:
+    """Whether a tine tip pressing at tip_W can pierce the food: always for a bulky piece;
+    for a leaf, only if the support under it yields by the lamina's thickness at the force
+    that perforates the lamina (manipulation/backing.py)."""
+    if mech.lamina_m is None or mech.backing is None:
+        return True
+    tip_area = config.tip_area_m2
+    force = mech.puncture_strength_pa * tip_area
+    return mech.backing.indentation_m(tip_W, force, punch_radius_m(tip_area)) >= mech.lamina_m
+
+
+def tissue_depth(mech: FoodMechanics, depth: float) -> float:
+    """Length of tine in tissue at an insertion depth: a lamina's thickness at most."""
+    return depth if mech.lamina_m is None else min(depth, mech.lamina_m)
+
+
+def bearing_depth(mech: FoodMechanics, config: SkewerConfig, depth: float) -> float:
+    """Length of tine the tissue beside it bears on: at least the tapered tip in a bulky
+    piece, the lamina's thickness in a leaf."""
+    if mech.lamina_m is not None:
+        return mech.lamina_m
+    return max(depth, config.tip_engagement_m)
+
+
+# -- the coupling's force ----------------------------------------------------------------
+
+
+def spring_terms(geom: TineGeometry, tine: TineState, kin: Kinematics, config: SkewerConfig):
+    """Stretch and relative velocity (W) of the tip point and of the upper point."""
+    lever = config.moment_lever_m
+    out = []
+    for A_F, Q_O in ((tine.A_F, tine.Q_O), (tine.A_F - lever * geom.axis_F, tine.Q2_O)):
+        A_W, Q_W = kin.fork_point(A_F), kin.food_point(Q_O)
+        out.append((A_W - Q_W, kin.fork_velocity(A_W) - kin.food_velocity(Q_W)))
+    return out
+
+
+def spring_force(terms, axis_W, config: SkewerConfig) -> np.ndarray:
+    """Force on the food from the spring terms: all of the tip point's, the lateral part of
+    the upper point's (F_Q = k (A - Q) + c (v_A - v_Q), the rods' small-stretch limit)."""
+    k, c = config.rod_stiffness_n_m, config.rod_damping_n_s_m
+    (s1, v1), (s2, v2) = terms
+    upper = k * s2 + c * v2
+    return k * s1 + c * v1 + upper - np.dot(upper, axis_W) * axis_W
+
+
+def coupling_force(geom: TineGeometry, tine: TineState, kin: Kinematics, config) -> np.ndarray:
+    """Spring force of a pierced tine's coupling on the food (world frame): the tip point's
+    three rods plus the upper point's two lateral ones."""
+    return spring_force(spring_terms(geom, tine, kin, config), kin.R_WF @ geom.axis_F, config)
+
+
+# -- one step of one tine ----------------------------------------------------------------
+
+
+def step_tine(
+    geom: TineGeometry,
+    tine: TineState,
+    kin: Kinematics,
+    contact_W: np.ndarray,
+    t: float,
+    dt: float,
+    mech: FoodMechanics,
+    config: SkewerConfig,
+    check_separation: bool,
+    separated: Callable[[], bool],
+) -> tuple[list[SkewerEvent], Actions]:
+    """Advance one tine after a simulation step.
+
+    ``contact_W``: the force the tine's contact exerts on the food (world frame, last step);
+    ``dt``: the plant's time step.
+    ``check_separation``: whether this step checks if a released tine is clear of the food
+    (every ``separation_check_steps`` steps); ``separated`` answers it (a geometry query
+    only the driver can make, so it is asked only when needed).
+    """
+    events: list[SkewerEvent] = []
+    actions = Actions()
+    axis_W = kin.R_WF @ geom.axis_F
+    tip_W = kin.fork_point(geom.tip_F)
+    if tine.state == FREE:
+        magnitude = norm(contact_W)
+        tine.peak_force_n = max(tine.peak_force_n, magnitude)
+        if magnitude > config.touch_force_n:
+            tine.touched = True
+            if tine.entry_O is None:
+                tine.entry_O = kin.to_food(tip_W)
+            tine.depth_m = float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
+            pierces = float(np.dot(contact_W, axis_W)) >= mech.puncture_force_n
+            if pierces and not perforates(mech, config, tip_W):
+                events.append(_pin(geom, tine, t, magnitude, actions))
+            elif pierces:
+                _puncture(geom, tine, kin, kin.to_food(tip_W), t, config, actions)
+                events.append(_event(t, geom, tine, "puncture", magnitude))
+                if splits_edge(geom, tine, kin, mech, config):
+                    events.append(_release(geom, tine, t, "tore_off", contact_W, actions, "split"))
+        else:
+            tine.entry_O = None  # lifted off before piercing: a new entry later
+    elif tine.state == INSIDE:
+        event = hold(geom, tine, kin, axis_W, tip_W, t, dt, mech, config, actions)
+        if event is not None:
+            events.append(event)
+    elif tine.filtered and check_separation and separated():
+        actions.filter_contact = False
+        tine.filtered = False
+        tine.state, tine.entry_O = FREE, None
+    return events, actions
+
+
+def _event(t, geom: TineGeometry, tine: TineState, kind, force) -> SkewerEvent:
+    return SkewerEvent(float(t), geom.name, kind, float(tine.depth_m), float(force))
+
+
+def _puncture(geom, tine: TineState, kin: Kinematics, tip_O, t, config, actions) -> None:
+    tine.state = INSIDE
+    tine.t_puncture = float(t)
+    tine.Q_O = np.array(tip_O)
+    tine.A_F = np.array(geom.tip_F)
+    axis_O = kin.R_WO.T @ (kin.R_WF @ geom.axis_F)
+    tine.Q2_O = tine.Q_O - config.moment_lever_m * axis_O
+    tine.kerf_O = (np.array(tine.Q_O), np.array(tine.Q_O))  # no slot cut yet
+    actions.write_rods = True
+    actions.couple = True
+    actions.filter_contact = True
+    tine.filtered = True
+
+
+def _pin(geom, tine: TineState, t, force, actions) -> SkewerEvent:
+    """The tine presses a leaf's lamina onto a support that does not yield: it squeezes it
+    there without piercing it (``pinned``). The slab above the lamina stands for air, so the
+    tine's contact with it is filtered until the two are apart again (pressed on, a thin
+    compliant slab's contact force flips once a tine passes its mid-plane, and it shot the
+    leaf through the plate); nothing couples the leaf to the fork."""
+    tine.state = RELEASED  # never inside: no puncture or release time
+    tine.release_reason = "pinned"
+    actions.filter_contact = True
+    tine.filtered = True
+    return _event(t, geom, tine, "pinned", force)
+
+
+def _release(geom, tine: TineState, t, reason, force, actions, kind=None) -> SkewerEvent:
+    actions.couple = False
+    tine.state = RELEASED
+    tine.t_release = float(t)
+    tine.release_reason = reason
+    return _event(t, geom, tine, kind or reason, np.linalg.norm(force))
+
+
+def hold(geom, tine: TineState, kin: Kinematics, axis_W, tip_W, t, dt, mech, config, actions):
+    """Elasto-plastic coupling of a pierced tine: slide along it, cut across it.
+
+    SAP integrates the rods implicitly, so the force after the next step is
+    k (u + v dt) + c v (u: stretch, v: relative speed of A and Q, dt: the plant's step).
+    Along the tine, where that would exceed the
+    holding force H = tau * perimeter * depth, the fork-side point A slides along the tine
+    now so that it equals H (the food slides on the tine). Across it, where it would exceed
+    the bearing capacity T, the food-side point Q moves with the tine (the tine cuts a slot
+    through the tissue; inside a slot it has already cut, Q moves freely:
+    :func:`kerf_shift`). The tine is out when the food's entry point passes its tip
+    (slipped_off) or when the slot reaches the food's surface (tore_off).
+    """
+    k, c = config.rod_stiffness_n_m, config.rod_damping_n_s_m
+    tine.depth_m = float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
+    depth = min(max(tine.depth_m, 0.0), geom.length_m)
+    terms = spring_terms(geom, tine, kin, config)
+    (s1, v1), (s2, v2) = terms
+    force = spring_force(terms, axis_W, config)
+    tine.peak_force_n = max(tine.peak_force_n, norm(force))
+    if tine.depth_m <= 0.0:
+        return _release(geom, tine, t, "slipped_off", force, actions)
+    if tine.slot_moved:
+        if not inside_food(mech, tine.Q_O):
+            return _release(geom, tine, t, "tore_off", force, actions)
+        tine.slot_moved = False
+    tip_next = k * (s1 + v1 * dt) + c * v1
+    upper_next = k * (s2 + v2 * dt) + c * v2
+    changed = False
+    axial = float(np.dot(tip_next, axis_W))
+    holding = mech.shear_strength_pa * geom.perimeter_m * tissue_depth(mech, depth)
+    if abs(axial) > holding:  # slide A along the tine by the excess stretch
+        excess = axial - math.copysign(holding, axial)
+        tine.A_F = tine.A_F - excess / k * geom.axis_F
+        changed = True
+    lateral = tip_next + upper_next
+    lateral_O = kin.R_WO.T @ (lateral - np.dot(lateral, axis_W) * axis_W)
+    shift_O = kerf_shift(geom, tine, lateral_O, depth, mech, config)
+    if shift_O is not None:  # both food points follow the tine
+        tine.Q_O = tine.Q_O + shift_O
+        tine.Q2_O = tine.Q2_O + shift_O
+        tine.slot_moved = True  # check against the surface next step
+        changed = True
+    if changed:
+        actions.write_rods = True
+    return None
+
+
+def kerf_shift(geom, tine: TineState, lateral_O: np.ndarray, depth: float, mech, config):
+    """How far the food-side points move across the tine this step (food frame), or None.
+
+    The tine has cut a straight slot from ``kerf_O[0]`` to ``kerf_O[1]`` (its front); Q
+    lies on it. Inside the slot there is no tissue left to bear on, so Q first moves freely
+    along it (never past its ends) towards where the lateral force F' would vanish,
+    Q + F' / (2 k) (two points, tip and upper, each held by k). What is left of F' there is
+    borne up to T = sigma_t * w * max(d, 2 mm); beyond it the tine cuts on and the slot
+    grows to Q's new position.
+    """
+    k = config.rod_stiffness_n_m
+    start, front = tine.kerf_O
+    q = tine.Q_O
+    slot = front - start
+    length = norm(slot)
+    shift = np.zeros(3)
+    if length > 1e-12:  # slide within the slot
+        e = slot / length
+        s = float(np.dot(q - start, e))
+        along = float(np.dot(lateral_O, e)) / (2 * k)
+        shift = (min(max(s + along, 0.0), length) - s) * e
+    residual = lateral_O - 2 * k * shift
+    size = norm(residual)
+    bearing = mech.tear_strength_pa * geom.width_m * bearing_depth(mech, config, depth)
+    if size > bearing:  # the tissue beside the tine fails: the slot grows
+        free = q + shift
+        shift = shift + (size - bearing) / (2 * k) * residual / size
+        at_front = length <= 1e-12 or norm(free - front) <= 1e-9
+        tine.kerf_O = (start if at_front else free, q + shift)
+    if shift[0] == 0.0 and shift[1] == 0.0 and shift[2] == 0.0:
+        return None
+    return shift
+
+
+def ligament_m(geom, tine: TineState, kin: Kinematics, mech, config) -> tuple[float, float]:
+    """(ligament, wedge width) in the horizontal direction where splitting is likeliest:
+    the distance from the tine's flank to the food's surface, measured tip_engagement_m
+    below the entry point, and the tine's width seen from there. Only horizontal
+    directions count: a crack towards a side face runs down the whole inserted length
+    and frees the tine; one towards the top (an oblique tine near its entry) only chips
+    a flake off while the tine stays held below it."""
+    hull = mech.hull
+    R_OF = kin.R_WO.T @ kin.R_WF
+    a = R_OF @ geom.axis_F
+    a /= np.linalg.norm(a)
+    e_w = R_OF @ geom.width_axis_F
+    e_w = e_w - np.dot(e_w, a) * a
+    e_w /= np.linalg.norm(e_w)
+    e_h = np.cross(a, e_w)
+    p = tine.entry_O + config.tip_engagement_m * a
+    worst = (math.inf, 0.0, math.inf)
+    inside = hull[:, :3] @ p + hull[:, 3]  # <= 0 inside
+    for k in range(config.split_directions):
+        phi = 2 * math.pi * k / config.split_directions
+        u = kin.R_WO.T @ np.array([math.cos(phi), math.sin(phi), 0.0])
+        cw, ch = float(np.dot(u, e_w)), float(np.dot(u, e_h))
+        rate = hull[:, :3] @ u
+        ahead = rate > 1e-12
+        reach = float(np.min(-inside[ahead] / rate[ahead])) if np.any(ahead) else math.inf
+        # The cross-section is a width x thickness rectangle: its half-extent along u and
+        # its width seen from u.
+        half = 0.5 * (abs(cw) * geom.width_m + abs(ch) * geom.thickness_m)
+        across = abs(ch) * geom.width_m + abs(cw) * geom.thickness_m
+        ligament = reach - half
+        ratio = ligament / across
+        if ratio < worst[2]:
+            worst = (ligament, across, ratio)
+    return worst[0], worst[1]
+
+
+def splits_edge(geom, tine: TineState, kin: Kinematics, mech, config) -> bool:
+    """Whether the entering tine splits the tissue between it and the food's surface."""
+    ligament, across = ligament_m(geom, tine, kin, mech, config)
+    return ligament < config.split_pressure_ratio * across
