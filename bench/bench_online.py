@@ -1,10 +1,11 @@
 """Benchmark of the online loop (``bitesim online``): steps per minute and where the time
-goes per step (render, features, decide, expert, plan, simulate, checkpoint), and
-optionally the wall time of ``bitesim demo``.
+goes per step (render, features, decide, expert, plan, simulate, checkpoint), the process's
+memory (RSS) step by step, and optionally the wall time of ``bitesim demo``.
 
-Each step is a real Drake trial: render the observation (a station with the camera), the
-context function, the policy's decide + update, the oracle, a second station build + plan
-(``plan`` = build + plan of ``run_trial``), the simulation, the atomic checkpoint.
+Each step is a real Drake trial: render the observation (a kept station with the camera,
+the step's piece loaded), the context function, the policy's decide + update, the oracle,
+the trial's kept station with the piece loaded + plan (``plan``), the simulation, the
+atomic checkpoint. ``--items 50 --attempts 10`` is the 500-step memory run.
 
     .venv/bin/python bench/bench_online.py [--items 3] [--attempts 4] [--context auto]
                                            [--cpu] [--demo]   (prints a Markdown snippet)
@@ -73,10 +74,37 @@ def episode(args, tmp: Path):
     ep.start()
     t_setup = time.monotonic() - t0
     t0, c0 = time.monotonic(), time.process_time()
+    rss = [rss_mb()]
     while not ep.finished:
         ep.progress(ep.progress_line(ep.step()))
+        rss.append(rss_mb())
     wall, cpu = time.monotonic() - t0, time.process_time() - c0
-    return ep, wall, cpu, t_setup, context.name, pre_note, table_note
+    return ep, wall, cpu, t_setup, context.name, pre_note, table_note, rss
+
+
+def rss_mb() -> float:
+    """This process's resident set size, MB (Linux /proc)."""
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def memory_lines(rss: list[float]) -> list[str]:
+    """RSS after setup, after the first 10 steps, at the end; growth after the warm-up
+    (the first 10 steps build the kept stations and load torch's kernels)."""
+    n = len(rss) - 1
+    warm = rss[min(10, n)]
+    lines = [f"RSS: {rss[0]:.0f} MB after setup, {warm:.0f} MB after step {min(10, n)}, "
+             f"{rss[-1]:.0f} MB after step {n}; growth after step 10: "
+             f"**{rss[-1] - warm:+.0f} MB** ({(rss[-1] - warm) / max(n - 10, 1):+.3f} MB/step); "
+             f"peak {max(rss):.0f} MB."]  # fmt: skip
+    marks = sorted({min(k, n) for k in (0, 10, 50, 100, 200, 300, 400, n)})
+    lines.append("\n| after step | " + " | ".join(str(k) for k in marks) + " |")
+    lines.append("|---" * (len(marks) + 1) + "|")
+    lines.append("| RSS MB | " + " | ".join(f"{rss[k]:.0f}" for k in marks) + " |")
+    return lines
 
 
 def main() -> None:
@@ -91,7 +119,7 @@ def main() -> None:
     if args.cpu:
         time.perf_counter = time.process_time  # every stage timer of this process
     with tempfile.TemporaryDirectory() as tmp:
-        ep, wall, cpu, setup, ctx, pre, table = episode(args, Path(tmp))
+        ep, wall, cpu, setup, ctx, pre, table, rss = episode(args, Path(tmp))
         demo_s = None
         if args.demo:
             t0 = time.monotonic()
@@ -131,6 +159,7 @@ def main() -> None:
         "station build + planning; simulate = the Drake simulation of entry, dwell, lift and "
         "hold; decide = the policy's decide + update; checkpoint = the atomic .npz write."
     )
+    print("\n" + "\n".join(memory_lines(rss)))
     if demo_s is not None:
         print(f"\n`bitesim demo` (no arguments) wall time: **{demo_s:.0f} s**.")
 

@@ -56,6 +56,7 @@ from manipulation.tines import (
     TineGeometry,
     TineState,
     coupling_force,
+    needs_kinematics,
     rod_directions,
     step_tine,
 )
@@ -216,8 +217,11 @@ class SkewerModel:
     def update(self, root_context, t: float) -> list[SkewerEvent]:
         """Advance every tine's mechanics after a simulation step; returns new events."""
         pc = self.plant.GetMyMutableContextFromRoot(root_context)
-        kin = kinematics_of(self.fork_body, self.food_body, pc)
         contact = self.tine_forces_on_food(pc)
+        kin = None  # read from the plant only when a tine needs it
+        tines = zip(self.tines, contact, strict=True)
+        if any(needs_kinematics(tine, f, self.config) for tine, f in tines):
+            kin = kinematics_of(self.fork_body, self.food_body, pc)
         check = round(t / self.time_step) % self.config.separation_check_steps == 0
         new_events: list[SkewerEvent] = []
         for i, (geom, tine) in enumerate(zip(self.geometry, self.tines, strict=True)):

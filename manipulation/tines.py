@@ -293,7 +293,7 @@ def coupling_force(geom: TineGeometry, tine: TineState, kin: Kinematics, config)
 def step_tine(
     geom: TineGeometry,
     tine: TineState,
-    kin: Kinematics,
+    kin: Kinematics | None,
     contact_W: np.ndarray,
     t: float,
     dt: float,
@@ -305,19 +305,20 @@ def step_tine(
     """Advance one tine after a simulation step.
 
     ``contact_W``: the force the tine's contact exerts on the food (world frame, last step);
-    ``dt``: the plant's time step.
+    ``dt``: the plant's time step. ``kin`` may be None when :func:`needs_kinematics` says
+    the step does not read it.
     ``check_separation``: whether this step checks if a released tine is clear of the food
     (every ``separation_check_steps`` steps); ``separated`` answers it (a geometry query
     only the driver can make, so it is asked only when needed).
     """
     events: list[SkewerEvent] = []
     actions = Actions()
-    axis_W = kin.R_WF @ geom.axis_F
-    tip_W = kin.fork_point(geom.tip_F)
     if tine.state == FREE:
         magnitude = norm(contact_W)
         tine.peak_force_n = max(tine.peak_force_n, magnitude)
         if magnitude > config.touch_force_n:
+            axis_W = kin.R_WF @ geom.axis_F
+            tip_W = kin.fork_point(geom.tip_F)
             tine.touched = True
             if tine.entry_O is None:
                 tine.entry_O = kin.to_food(tip_W)
@@ -333,6 +334,8 @@ def step_tine(
         else:
             tine.entry_O = None  # lifted off before piercing: a new entry later
     elif tine.state == INSIDE:
+        axis_W = kin.R_WF @ geom.axis_F
+        tip_W = kin.fork_point(geom.tip_F)
         event = hold(geom, tine, kin, axis_W, tip_W, t, dt, mech, config, actions)
         if event is not None:
             events.append(event)
@@ -341,6 +344,12 @@ def step_tine(
         tine.filtered = False
         tine.state, tine.entry_O = FREE, None
     return events, actions
+
+
+def needs_kinematics(tine: TineState, contact_W: np.ndarray, config: SkewerConfig) -> bool:
+    """Whether :func:`step_tine` reads the kinematics this step: a tine inside the food, or
+    a free one its contact touches."""
+    return tine.state == INSIDE or (tine.state == FREE and norm(contact_W) > config.touch_force_n)
 
 
 def _event(t, geom: TineGeometry, tine: TineState, kind, force) -> SkewerEvent:

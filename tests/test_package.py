@@ -78,3 +78,51 @@ def test_non_editable_install_finds_models_and_scenes(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("\n") == 17  # header + 16 foods
+
+
+def _project_imports(package: str) -> dict[str, set[str]]:
+    """module -> the project modules it imports anywhere in its file (module level or in a
+    function), from the source."""
+    import ast
+
+    graph: dict[str, set[str]] = {}
+    for path in sorted((ROOT / package).rglob("*.py")):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        targets = graph.setdefault(module, set())
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            targets.update(n for n in names if n.split(".")[0] == package)
+    modules = set(graph)
+    return {m: {t for t in ts if t in modules and t != m} for m, ts in graph.items()}
+
+
+def test_manipulation_has_no_import_cycle():
+    """Not even through function-level imports: depth-first search for a back edge."""
+    graph = _project_imports("manipulation")
+    state: dict[str, int] = {}
+
+    def visit(module: str, path: list[str]) -> None:
+        state[module] = 1
+        for target in sorted(graph[module]):
+            if state.get(target) == 1:
+                raise AssertionError(" -> ".join([*path, module, target]))
+            if target not in state:
+                visit(target, [*path, module])
+        state[module] = 2
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [])
+
+
+def test_the_replay_is_a_leaf_of_the_core():
+    """Meshcat and the replay are imported by nothing in manipulation but the replay."""
+    graph = _project_imports("manipulation")
+    importers = sorted(m for m, targets in graph.items() if "manipulation.replay" in targets)
+    assert importers == [], importers

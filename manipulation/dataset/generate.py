@@ -25,6 +25,7 @@ from manipulation.dataset.store import (
     write_part,
 )
 from manipulation.errors import BitesimError
+from manipulation.foods import catalogue_hash
 
 RAY_MAX_RETRIES = 3
 # Each trial leaves ~5 MB (~15 MB with the camera) in its worker that the garbage collector
@@ -135,8 +136,6 @@ def generate_dataset(
     from pathlib import Path
 
     from tqdm import tqdm
-
-    from manipulation.foods import catalogue_hash
 
     grid = DatasetGrid() if grid is None else grid
     root = Path(root)

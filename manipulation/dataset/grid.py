@@ -7,25 +7,22 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 from manipulation.errors import ConfigError, unknown_name
+from manipulation.foods import food_names
+from manipulation.primitives import ACTIONS
+from manipulation.scene_spec import scene_names
 
 DEFAULT_TRIALS_PER_SCENE = 10  # the original dataset: 10 per scene, 30 per food and action
 
 
 def _default_foods() -> tuple[str, ...]:
-    from manipulation.foods import food_names
-
     return tuple(food_names())
 
 
 def _default_scenes() -> tuple[str, ...]:
-    from manipulation.scene_spec import scene_names
-
     return tuple(scene_names())
 
 
 def _default_actions() -> tuple[str, ...]:
-    from manipulation.primitives import ACTIONS
-
     return tuple(ACTIONS)
 
 

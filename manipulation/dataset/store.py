@@ -22,6 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from manipulation.errors import BitesimError
+from manipulation.foods import food_names, get_food
+from manipulation.primitives import ACTIONS
+from manipulation.scene_spec import scene_names
 
 SCHEMA_VERSION = 1
 DEPTH_SCALE_M = 1e-4  # depth is stored as uint16 in units of 0.1 mm; 0 = no return
@@ -179,10 +182,6 @@ def _sort_key(row, order: dict) -> tuple:
 def consolidate(root: Path, manifest: dict) -> Path:
     """Merge parts and earlier consolidated trials into the Parquet table and image shards."""
     import pandas as pd
-
-    from manipulation.foods import food_names, get_food
-    from manipulation.primitives import ACTIONS
-    from manipulation.scene_spec import scene_names
 
     root = Path(root)
     rows: dict[str, dict] = {}

@@ -18,6 +18,7 @@ import time
 
 import numpy as np
 
+from manipulation.kinematics import make_inverse_kinematics
 from manipulation.planning.errors import PlanningError
 
 ENVIRONMENT_MODELS = ("plate", "food", "bed", "table")
@@ -38,8 +39,6 @@ class StrokeIk:
     """Repeated IK solves for the tine tip at a fixed orientation R_WT."""
 
     def __init__(self, station, plant_context, R_WT, config):
-        from manipulation.kinematics import make_inverse_kinematics
-
         self.station = station
         self.plant = plant = station.plant
         self.context = plant_context

@@ -33,6 +33,13 @@ from manipulation.planning.errors import PlanningError
 from manipulation.planning.ik import CollisionChecker, StrokeIk, line_distance, rotation_angle
 from manipulation.planning.smoothing import JerkProfile, joint_derivatives, smooth_path
 from manipulation.planning.timing import PathReference, make_path, toppra_reference
+from manipulation.primitives import (
+    candidate_yaws,
+    fallback_yaws,
+    fork_rotation,
+    major_axis_yaw,
+    primitive_geometry,
+)
 
 PHASES = ("move", "entry", "dwell", "lift")
 
@@ -200,8 +207,6 @@ def _reach_score(reach, primitive, X_WO_est, yaw) -> float:
     arm folds the elbow against its limit near the base, one pointing towards the arm
     stretches it at the plate's far rim (measured over the bench sweep: ordering the two
     yaws by this halves the plans that need the second one)."""
-    from manipulation.primitives import fork_rotation
-
     shoulder, hand, ready = reach
     z_T = np.asarray(fork_rotation(yaw, primitive.pitch_rad).matrix())[:, 2]
     wrist = np.asarray(X_WO_est.translation()) - hand * z_T
@@ -228,8 +233,6 @@ def plan_primitive(
     station, primitive, X_WO_est, q_init=None, config: PlanningConfig | None = None
 ) -> Plan:
     """Plan ``primitive`` on the station's food at the estimated pose ``X_WO_est``."""
-    from manipulation.primitives import candidate_yaws, fallback_yaws, major_axis_yaw
-
     t_begin = time.perf_counter()
     config = PlanningConfig() if config is None else config
     station = planning_station(station)
@@ -293,8 +296,6 @@ def plan_primitive(
 def _plan_with_yaw(
     station, pc, checker, prim, X_WO_est, q_init, yaw, config, support_z, dyaw=0.0
 ) -> Plan:
-    from manipulation.primitives import primitive_geometry
-
     timings = {"ik_s": 0.0, "collision_s": 0.0, "toppra_s": 0.0, "ruckig_s": 0.0}
     geom = primitive_geometry(
         prim, station.food, X_WO_est, yaw, config.plate_clearance_m, support_z

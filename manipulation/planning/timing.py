@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from manipulation.assets import make_parser, models_dir
 from manipulation.planning.errors import PlanningError
 
 
@@ -104,8 +105,6 @@ def _arm_only_plant():
     """The JACO2 alone (base welded), for Drake's Toppra, which needs one position per row."""
     if not _ARM_PLANT:
         from pydrake.multibody.plant import MultibodyPlant
-
-        from manipulation.assets import make_parser, models_dir
 
         plant = MultibodyPlant(0.0)
         make_parser(plant).AddModels(str(models_dir() / "jaco" / "j2n6s300.urdf"))
