@@ -23,6 +23,12 @@ class ConfigError(BitesimError):
         self.valid = valid
         super().__init__(f"{field}: got {value!r}; valid: {valid}")
 
+    def __reduce__(self):
+        # Rebuilt from its fields, so it crosses process boundaries (a pool worker's error
+        # reaches the parent as itself; the default pickling calls __init__ with the
+        # message alone and fails there).
+        return (type(self), (self.field, self.value, self.valid))
+
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> ConfigError:
     """Error for an unknown food/scene/action name, listing the valid choices."""

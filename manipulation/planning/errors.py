@@ -24,6 +24,9 @@ class PlanningError(BitesimError):
         text = f"planning failed at stage {stage!r}: {constraint}"
         super().__init__(text + (f" ({detail})" if detail else ""))
 
+    def __reduce__(self):  # picklable across processes (see ConfigError.__reduce__)
+        return (type(self), (self.stage, self.constraint, self.detail))
+
     def as_record(self) -> dict:
         return {
             "status": "planning_failure",

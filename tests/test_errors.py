@@ -1,0 +1,56 @@
+"""Every error type crosses process boundaries: a pool worker's failure reaches the parent as
+its own one-line error, never as a hang (an unpicklable exception leaves the parent waiting).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+from concurrent.futures import ProcessPoolExecutor
+
+import pytest
+
+from manipulation.errors import BitesimError, ConfigError
+from manipulation.kinematics import IkSolveError
+from manipulation.planning.errors import PlanningError
+
+EXAMPLES = [
+    BitesimError("a plain message"),
+    ConfigError("--alpha", float("nan"), "a positive number"),
+    ConfigError("--food", "pizza", ["apple", "banana"]),
+    PlanningError("ik", "reach", "tip 3 cm beyond the workspace"),
+    IkSolveError("no configuration reaches the pose"),
+]
+
+
+def _every_error_type() -> set[type]:
+    seen, todo = set(), [BitesimError]
+    while todo:
+        cls = todo.pop()
+        seen.add(cls)
+        todo.extend(cls.__subclasses__())
+    return seen
+
+
+def test_the_examples_cover_every_error_type():
+    assert {type(e) for e in EXAMPLES} >= _every_error_type()
+
+
+@pytest.mark.parametrize("error", EXAMPLES, ids=lambda e: type(e).__name__)
+def test_an_error_survives_pickling_with_its_fields(error):
+    copy = pickle.loads(pickle.dumps(error))
+    assert type(copy) is type(error) and str(copy) == str(error)
+    assert vars(copy) == vars(error) or str(error.__dict__) == str(copy.__dict__)  # NaN
+
+
+def _raise(index: int) -> None:
+    raise EXAMPLES[index]
+
+
+def test_a_pool_worker_error_reaches_the_parent_as_itself():
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=1, mp_context=context) as pool:
+        for index, error in enumerate(EXAMPLES):
+            with pytest.raises(type(error)) as caught:
+                pool.submit(_raise, index).result(timeout=60)
+            assert str(caught.value) == str(error)
