@@ -4,11 +4,11 @@
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 
+from manipulation.atomic import atomic_write
 from manipulation.errors import BitesimError
 
 CHECKPOINT_FILE = "checkpoint.npz"
@@ -16,15 +16,8 @@ CHECKPOINT_VERSION = 1
 
 
 def atomic_savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            np.savez(f, **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    """``np.savez`` of ``arrays`` to ``path``, atomically (manipulation/atomic.py)."""
+    atomic_write(path, lambda f: np.savez(f, **arrays))
 
 
 def read_checkpoint(path: Path) -> tuple[dict, dict[str, np.ndarray]]:

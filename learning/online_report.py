@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from learning.readings import DEFAULT_READING
+from manipulation.atomic import atomic_write
 
 if TYPE_CHECKING:
     from learning.online import OnlineResult
@@ -67,10 +67,8 @@ def summary_lines(result: OnlineResult) -> list[str]:
 def write_png(path: Path, rgb: np.ndarray) -> None:
     from PIL import Image
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    Image.fromarray(np.asarray(rgb, dtype=np.uint8)).save(tmp, format="PNG")
-    os.replace(tmp, path)
+    image = Image.fromarray(np.asarray(rgb, dtype=np.uint8))
+    atomic_write(path, lambda f: image.save(f, format="PNG"))
 
 
 STEP_COLUMNS = (

@@ -30,6 +30,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 
+from manipulation.atomic import atomic_write_text
 from manipulation.errors import BitesimError
 from manipulation.execute import run_trial
 from manipulation.tines import FREE, INSIDE, RELEASED
@@ -146,12 +147,7 @@ class MeshcatRecorder:
 
 def write_static_html(meshcat: Meshcat, path: str | Path) -> Path:
     """Write the recorded animation as one self-contained HTML file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(meshcat.StaticHtml())
-    tmp.replace(path)
-    return path
+    return atomic_write_text(path, meshcat.StaticHtml())
 
 
 def record_trial_html(path, scene: str, food: str, action: str, seed: int, **trial_kwargs):

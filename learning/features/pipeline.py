@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +16,7 @@ from learning.features import checks
 from learning.features.extract import extract, load_weights, save_weights
 from learning.features.network import FeatureConfig, SPANet, preprocess
 from learning.features.training import Inputs, holdout_mask, train_network
+from manipulation.atomic import atomic_write
 from manipulation.errors import BitesimError, ConfigError
 
 CONTEXTS_FILE = "contexts.npy"
@@ -252,13 +251,6 @@ def run_checks(run: FeatureRun, pixels: np.ndarray) -> dict:
 
 
 # --------------------------------------------------------------------- outputs
-def _atomic(path: Path, write) -> None:
-    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def metadata(run: FeatureRun) -> dict:
@@ -394,11 +386,11 @@ def write_outputs(run: FeatureRun, out_dir: Path) -> list[Path]:
     src_trials = run.dataset_root / TRIALS_FILE
     dst_trials = out / TRIALS_FILE
     if src_trials.resolve() != dst_trials.resolve():
-        _atomic(dst_trials, lambda p: shutil.copyfile(src_trials, p))
+        atomic_write(dst_trials, lambda f: f.write(src_trials.read_bytes()))
     paths.append(dst_trials)
     for name, arr in ((CONTEXTS_FILE, run.contexts), (PROBABILITIES_FILE, run.probabilities)):
         path = out / name
-        _atomic(path, lambda p, arr=arr: np.save(str(p), arr, allow_pickle=False))
+        atomic_write(path, lambda f, arr=arr: np.save(f, arr, allow_pickle=False))
         paths.append(path)
     if run.weights_path is None:
         run.weights_path = out / WEIGHTS_FILE

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from manipulation.atomic import atomic_write
 from manipulation.errors import BitesimError
 from manipulation.foods import food_names, get_food
 from manipulation.primitives import ACTIONS
@@ -87,19 +86,6 @@ def _part_name(trial_id: str) -> str:
     return hashlib.sha256(trial_id.encode()).hexdigest()[:24] + ".npz"
 
 
-def _atomic_write(path: Path, write) -> None:
-    """Write through ``write(file)`` to a temporary file, fsync, rename over ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def encode_depth(depth_m: np.ndarray) -> np.ndarray:
@@ -128,7 +114,7 @@ def write_part(root: Path, trial_id: str, record: dict, rgb: np.ndarray, depth_m
             depth=encode_depth(depth_m),
         )
 
-    _atomic_write(Path(root) / PARTS_DIR / _part_name(trial_id), write)
+    atomic_write(Path(root) / PARTS_DIR / _part_name(trial_id), write)
 
 
 def _read_part(path: Path) -> tuple[dict, np.ndarray, np.ndarray] | None:
@@ -226,10 +212,10 @@ def consolidate(root: Path, manifest: dict) -> Path:
                 depth=np.stack([images[i][1] for i in ids]),
             )
 
-        _atomic_write(root / IMAGES_DIR / f"{shard}.npz", write)
+        atomic_write(root / IMAGES_DIR / f"{shard}.npz", write)
     table = pd.DataFrame(ordered)
     columns = ["trial_id"] + [c for c in table.columns if c != "trial_id"]
-    _atomic_write(root / TRIALS_FILE, lambda f: table[columns].to_parquet(f, index=False))
+    atomic_write(root / TRIALS_FILE, lambda f: table[columns].to_parquet(f, index=False))
     manifest = {
         **manifest,
         "schema_version": SCHEMA_VERSION,
@@ -239,7 +225,7 @@ def consolidate(root: Path, manifest: dict) -> Path:
         "image_shards": sorted(shards),
     }
     text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
-    _atomic_write(root / MANIFEST_FILE, lambda f: f.write(text.encode()))
+    atomic_write(root / MANIFEST_FILE, lambda f: f.write(text.encode()))
     for p in parts:  # only now: the consolidated files hold everything the parts held
         p.unlink()
     return root / TRIALS_FILE
