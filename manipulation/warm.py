@@ -5,7 +5,7 @@ carries a juice film (the film is a system of its own). Everything else about th
 (shape, size, mass, contact properties, colour, pose) is loaded into a kept station by
 :meth:`Station.load_food`, which gives the same trial, bit for bit, as a fresh build
 (tests/test_warm.py). Dataset workers run up to 100 trials each, so they build at most a
-few diagrams instead of one per trial.
+few diagrams instead of one per trial; the online loop builds each kind once.
 """
 
 from __future__ import annotations
@@ -18,7 +18,11 @@ from manipulation.foods import FoodInstance
 from manipulation.scene_spec import SceneSpec
 from manipulation.station import Station, StationOptions, build_station
 
-MAX_STATIONS = 6  # 3 scenes x (wet, dry) for one set of options; each holds ~20-60 MB
+# Every kind a run uses stays kept: 3 scenes x (film, no film) x (wrist camera for the
+# observation, none for the trial) = 12, ~12 MB each. Fewer made ``bitesim online``, which
+# renders and then simulates each step, evict and rebuild stations all the time, and every
+# build leaves memory Drake does not give back (RSS grew ~1.6 MB a step; with 12 it is flat).
+MAX_STATIONS = 12
 
 _stations: OrderedDict[tuple, Station] = OrderedDict()
 
