@@ -3,8 +3,8 @@
 Target (issue: Execution): median <= 1.0 s per trial on one core. Reports the real-time
 factor (simulated s per wall s of the simulation) and where the time goes: station build,
 planning, Drake's AdvanceTo (plant dynamics, hydroelastic contact, SAP solve, and the arm's
-Python LeafSystems), the skewer model's per-step update; and, from a cProfile of a subset,
-the share of AdvanceTo spent in the Python LeafSystems.
+systems), the skewer model's per-step update; and, from a cProfile of a subset, the share
+of AdvanceTo spent in Drake's C++ (the rest: the Python juice film).
 Run: ``taskset -c 0 .venv/bin/python bench/bench_trial.py [--scene isolated] [--seeds 1]``.
 """
 
@@ -95,13 +95,13 @@ def main() -> None:
         by_name.setdefault((os.path.basename(filename), name), [0.0, 0.0])
         by_name[(os.path.basename(filename), name)][0] += tottime
         by_name[(os.path.basename(filename), name)][1] += cumtime
-    advance = sum(v[1] for (f, n), v in by_name.items() if n == "AdvanceTo" or "AdvanceTo" in n)
-    python_systems = sum(v[1] for (f, n), v in by_name.items() if f == "arm.py" and n == "_calc")
+    advance = sum(v[1] for (f, n), v in by_name.items() if "AdvanceTo" in n)
+    own = sum(v[0] for (f, n), v in by_name.items() if "AdvanceTo" in n)
     print(
-        f"profile of {len(subset)} trials: AdvanceTo {advance:.2f} s, of which the arm's "
-        f"Python LeafSystems (setpoint, gravity feedforward) {python_systems:.2f} s "
-        f"({python_systems / max(advance, 1e-9):.0%}); the rest is Drake's C++ "
-        f"(plant, hydroelastic contact, SAP)"
+        f"profile of {len(subset)} trials: AdvanceTo {advance:.2f} s, of which Drake's C++ "
+        f"(plant, hydroelastic contact, SAP, the arm's TrajectorySource and InverseDynamics) "
+        f"{own:.2f} s ({own / max(advance, 1e-9):.0%}); the rest is the Python systems it "
+        f"calls (the juice film of wet foods)"
     )
 
 
