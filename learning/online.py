@@ -372,6 +372,7 @@ class OnlineEpisode:
     def step(self) -> dict:
         """Run the next step and checkpoint; returns its log entry."""
         from manipulation.execute import render_observation, run_trial
+        from manipulation.station import CameraConfig
 
         p = self.plan[len(self.steps)]
         cfg = self.config
@@ -422,7 +423,8 @@ class OnlineEpisode:
             path = self.replay_dir / f"step_{p.t:03d}_{p.food}_{ACTIONS[action]}.html"
             record, _ = record_trial_html(path, p.scene, p.food, ACTIONS[action], p.seed)
         else:
-            record = run_trial(p.scene, p.food, ACTIONS[action], p.seed)
+            # On the station that rendered the observation (one piece loaded per step).
+            record = run_trial(p.scene, p.food, ACTIONS[action], p.seed, camera=CameraConfig())
         times["plan"] = record.wall_build_s + record.wall_plan_s
         times["simulate"] = record.wall_sim_s
         reward = float(record.success)

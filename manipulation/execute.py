@@ -173,6 +173,7 @@ def run_trial(
     log: TrialLog | None = None,
     food_instance=None,
     X_WO_est=None,
+    camera=None,
 ) -> TrialRecord:
     """Plan and simulate one acquisition; never raises for physics or planning outcomes.
 
@@ -182,6 +183,9 @@ def run_trial(
     :class:`manipulation.replay.MeshcatRecorder`) gets a station of its own with its
     systems added, and sees the run: ``decorate(builder, plant, scene_graph)`` before the
     build, ``start()``, ``step(t, station, plant_context)`` after every step, ``stop()``.
+    ``camera`` runs the trial on the kept station with that wrist camera (the one
+    :func:`render_observation` used; the camera does not change the physics), so a loop
+    that looks first and acts second loads each piece into one station, not two.
     """
     record, _ = _run(
         scene,
@@ -195,6 +199,7 @@ def run_trial(
         log=log,
         food_instance=food_instance,
         X_WO_est=X_WO_est,
+        camera=camera,
     )
     return record
 
@@ -218,7 +223,8 @@ def run_observed_trial(scene: str, food: str, action: str, seed: int, camera=Non
     before the trial starts, so it cannot change the outcome: the record equals
     ``run_trial``'s for the same arguments.
     """
-    record, observation = _run(scene, food, action, seed, camera=camera or CameraConfig())
+    camera = camera or CameraConfig()
+    record, observation = _run(scene, food, action, seed, camera=camera, render=True)
     return ObservedTrial(record, *observation)
 
 
@@ -244,6 +250,7 @@ def _run(
     food_instance=None,
     X_WO_est=None,
     camera=None,
+    render: bool = False,
 ):
     seed = check_seed(seed)
     primitive = get_primitive(action, primitive_file)  # validates the name before any work
@@ -251,7 +258,7 @@ def _run(
     setup = setup_trial(scene, food, seed, piece=food_instance)
     decorate = recorder.decorate if recorder is not None else None
     station = station_for(setup, StationOptions(camera=camera), decorate=decorate)
-    observation = observe(station) if camera is not None else None
+    observation = observe(station) if render else None
     t_built = time.perf_counter()
     if X_WO_est is None:
         X_WO_est = perceived_pose(station, seed, noise)

@@ -18,10 +18,10 @@ from manipulation.foods import FoodInstance
 from manipulation.scene_spec import SceneSpec
 from manipulation.station import Station, StationOptions, build_station
 
-# Every kind a run uses stays kept: 3 scenes x (film, no film) x (wrist camera for the
-# observation, none for the trial) = 12, ~12 MB each. Fewer made ``bitesim online``, which
-# renders and then simulates each step, evict and rebuild stations all the time, and every
-# build leaves memory Drake does not give back (RSS grew ~1.6 MB a step; with 12 it is flat).
+# Every kind a run uses stays kept: 3 scenes x (film, no film) x (with the wrist camera,
+# without) = 12, ~12 MB each. Fewer let a run that needs both kinds (the online loop used
+# to render on one and simulate on the other) evict and rebuild stations all the time, and
+# every build leaves memory Drake does not give back (RSS grew ~1.1 MB a step).
 MAX_STATIONS = 12
 
 _stations: OrderedDict[tuple, Station] = OrderedDict()
@@ -43,6 +43,11 @@ def station_for(
     while len(_stations) > MAX_STATIONS:
         _stations.popitem(last=False)
     return station
+
+
+def num_kept() -> int:
+    """How many stations this process keeps."""
+    return len(_stations)
 
 
 def clear() -> None:

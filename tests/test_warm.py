@@ -67,7 +67,7 @@ def test_a_kept_station_reproduces_fresh_builds(kind):
         fresh.append(run_observed_trial(*trial))
     warm.clear()
     kept = [run_observed_trial(*trial) for trial in SEQUENCES[kind]]
-    assert len(warm._stations) == 1  # one diagram served the whole sequence
+    assert warm.num_kept() == 1  # one diagram served the whole sequence
     for trial, a, b in zip(SEQUENCES[kind], fresh, kept, strict=True):
         assert _same(_comparable(a.record), _comparable(b.record)), trial
         assert np.array_equal(a.rgb, b.rgb), trial
@@ -80,7 +80,7 @@ def test_a_kept_station_is_used_again_only_for_its_kind():
     run_observed_trial("isolated", "grape", "VS-0", 1)  # dry: a second diagram
     run_observed_trial("wall", "apple", "VS-0", 1)  # another scene: a third
     run_observed_trial("isolated", "kiwi", "VS-0", 1)  # wet, isolated: the first again
-    assert len(warm._stations) == 3
+    assert warm.num_kept() == 3
     warm.clear()
 
 
@@ -96,3 +96,23 @@ def test_a_station_refuses_a_piece_that_needs_another_film():
     )
     with pytest.raises(ValueError, match="juice film"):
         dry.load_food(apple, sample_food_pose(scene, apple, np.random.default_rng(0)))
+
+
+LOOK_THEN_ACT = [("lettuce", "banana", "TA-90", 4), ("wall", "spinach", "TV-0", 1)]
+
+
+@pytest.mark.parametrize("scene, food, action, seed", LOOK_THEN_ACT)
+def test_look_then_act_loads_each_piece_into_one_station(scene, food, action, seed):
+    """The online loop renders the observation, then runs the trial on the same kept station
+    (``run_trial(camera=...)``): the camera does not change the physics."""
+    from manipulation.execute import render_observation, run_trial
+    from manipulation.station import CameraConfig
+
+    warm.clear()
+    plain = run_trial(scene, food, action, seed)
+    render_observation(scene, food, seed)
+    kinds = warm.num_kept()
+    on_camera_station = run_trial(scene, food, action, seed, camera=CameraConfig())
+    assert warm.num_kept() == kinds  # no station built for the trial
+    assert _same(_comparable(plain), _comparable(on_camera_station))
+    warm.clear()

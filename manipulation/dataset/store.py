@@ -86,8 +86,6 @@ def _part_name(trial_id: str) -> str:
     return hashlib.sha256(trial_id.encode()).hexdigest()[:24] + ".npz"
 
 
-
-
 def encode_depth(depth_m: np.ndarray) -> np.ndarray:
     """float32 metres (inf/nan = no return) -> uint16 in units of DEPTH_SCALE_M, 0 = none."""
     d = np.asarray(depth_m, dtype=np.float64)
