@@ -74,12 +74,15 @@ def episode(args, tmp: Path):
     ep.start()
     t_setup = time.monotonic() - t0
     t0, c0 = time.monotonic(), time.process_time()
-    rss = [rss_mb()]
+    from manipulation import warm
+
+    rss, kept = [rss_mb()], [warm.num_kept()]
     while not ep.finished:
         ep.progress(ep.progress_line(ep.step()))
         rss.append(rss_mb())
+        kept.append(warm.num_kept())
     wall, cpu = time.monotonic() - t0, time.process_time() - c0
-    return ep, wall, cpu, t_setup, context.name, pre_note, table_note, rss
+    return ep, wall, cpu, t_setup, context.name, pre_note, table_note, (rss, kept)
 
 
 def rss_mb() -> float:
@@ -91,7 +94,7 @@ def rss_mb() -> float:
     return float("nan")
 
 
-def memory_lines(rss: list[float]) -> list[str]:
+def memory_lines(rss: list[float], kept: list[int]) -> list[str]:
     """RSS after setup, after the first 10 steps, at the end; growth after the warm-up
     (the first 10 steps build the kept stations and load torch's kernels)."""
     n = len(rss) - 1
@@ -104,6 +107,7 @@ def memory_lines(rss: list[float]) -> list[str]:
     lines.append("\n| after step | " + " | ".join(str(k) for k in marks) + " |")
     lines.append("|---" * (len(marks) + 1) + "|")
     lines.append("| RSS MB | " + " | ".join(f"{rss[k]:.0f}" for k in marks) + " |")
+    lines.append("| kept stations | " + " | ".join(str(kept[k]) for k in marks) + " |")
     return lines
 
 
@@ -119,7 +123,7 @@ def main() -> None:
     if args.cpu:
         time.perf_counter = time.process_time  # every stage timer of this process
     with tempfile.TemporaryDirectory() as tmp:
-        ep, wall, cpu, setup, ctx, pre, table, rss = episode(args, Path(tmp))
+        ep, wall, cpu, setup, ctx, pre, table, memory = episode(args, Path(tmp))
         demo_s = None
         if args.demo:
             t0 = time.monotonic()
@@ -159,7 +163,7 @@ def main() -> None:
         "station build + planning; simulate = the Drake simulation of entry, dwell, lift and "
         "hold; decide = the policy's decide + update; checkpoint = the atomic .npz write."
     )
-    print("\n" + "\n".join(memory_lines(rss)))
+    print("\n" + "\n".join(memory_lines(*memory)))
     if demo_s is not None:
         print(f"\n`bitesim demo` (no arguments) wall time: **{demo_s:.0f} s**.")
 

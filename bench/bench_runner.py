@@ -29,8 +29,14 @@ from machine_info import describe
 ROOT = Path(__file__).resolve().parents[1]
 ACTIONS = ["VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90"]
 CLOCKS = ("timing_s", "ik_solve_time_s", "plan_time_s")  # the planner's wall clocks
-STAGES = ("wall_time_s", "wall_build_s", "wall_plan_s", "wall_sim_s", "wall_advance_s",
-          "wall_skewer_s")  # fmt: skip
+STAGES = (
+    "wall_time_s",
+    "wall_build_s",
+    "wall_plan_s",
+    "wall_sim_s",
+    "wall_advance_s",
+    "wall_skewer_s",
+)
 
 
 def worker(scene: str, seeds: int, out: Path) -> None:
@@ -56,8 +62,19 @@ def comparable(record: dict) -> dict:
 
 def run_way(code: Path, args, out: Path) -> list[dict]:
     env = dict(os.environ, PYTHONPATH=str(code))
-    cmd = ["taskset", "-c", str(args.core), sys.executable, __file__, "--worker", str(out),
-           "--scene", args.scene, "--seeds", str(args.seeds)]  # fmt: skip
+    cmd = [
+        "taskset",
+        "-c",
+        str(args.core),
+        sys.executable,
+        __file__,
+        "--worker",
+        str(out),
+        "--scene",
+        args.scene,
+        "--seeds",
+        str(args.seeds),
+    ]
     subprocess.run(cmd, env=env, check=True, cwd=code, stderr=subprocess.DEVNULL)
     return [json.loads(line) for line in out.read_text().splitlines()]
 
@@ -77,8 +94,11 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         ref = tmp / "reference"
-        subprocess.run(["git", "worktree", "add", "--detach", "-q", str(ref), args.reference],
-                       cwd=ROOT, check=True)  # fmt: skip
+        subprocess.run(
+            ["git", "worktree", "add", "--detach", "-q", str(ref), args.reference],
+            cwd=ROOT,
+            check=True,
+        )
         try:
             rows, identical = [], []
             for r in range(1, args.rounds + 1):
@@ -86,26 +106,46 @@ def main() -> None:
                 for name, code in (("reference", ref), ("this tree", ROOT)):
                     ways[name] = run_way(code, args, tmp / f"{name}_{r}.jsonl")
                     recs = ways[name]
-                    rows.append((r, name, {k: statistics.median(x[k] for x in recs) for k in STAGES},
-                                 statistics.median(x["plan"].get("plan_time_s", 0.0) for x in recs)))  # fmt: skip
+                    rows.append(
+                        (
+                            r,
+                            name,
+                            {k: statistics.median(x[k] for x in recs) for k in STAGES},
+                            statistics.median(x["plan"].get("plan_time_s", 0.0) for x in recs),
+                        )
+                    )
                 a, b = ways["reference"], ways["this tree"]
-                identical.append(sum(comparable(x) == comparable(y) for x, y in zip(a, b, strict=True)))
+                identical.append(
+                    sum(comparable(x) == comparable(y) for x, y in zip(a, b, strict=True))
+                )
         finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(ref)], cwd=ROOT, check=False)
+            subprocess.run(
+                ["git", "worktree", "remove", "--force", str(ref)], cwd=ROOT, check=False
+            )
     n = len(a)
-    print(f"Machine: {describe(('drake',))}; reference {args.reference}; scene {args.scene}, "
-          f"{n} trials per way and round, one core (taskset -c {args.core}), rounds alternate.\n")  # fmt: skip
-    print("| round | code | trial (median s) | setup (build/load) | plan stage | planner | "
-          "simulate | AdvanceTo | skewer |\n|---|---|---|---|---|---|---|---|---|")  # fmt: skip
+    print(
+        f"Machine: {describe(('drake',))}; reference {args.reference}; scene {args.scene}, "
+        f"{n} trials per way and round, one core (taskset -c {args.core}), rounds alternate.\n"
+    )
+    print(
+        "| round | code | trial (median s) | setup (build/load) | plan stage | planner | "
+        "simulate | AdvanceTo | skewer |\n|---|---|---|---|---|---|---|---|---|"
+    )
     for r, name, m, planner in rows:
-        print(f"| {r} | {name} | {m['wall_time_s']:.3f} | {m['wall_build_s']:.3f} | "
-              f"{m['wall_plan_s']:.3f} | {1000 * planner:.1f} ms | {m['wall_sim_s']:.3f} | "
-              f"{m['wall_advance_s']:.3f} | {m['wall_skewer_s']:.3f} |")  # fmt: skip
-    ratios = [rows[2 * i + 1][2]["wall_time_s"] / rows[2 * i][2]["wall_time_s"]
-              for i in range(args.rounds)]  # fmt: skip
-    print(f"\nthis tree / reference, median trial per round: "
-          f"{', '.join(f'{x:.3f}' for x in ratios)} (median {statistics.median(ratios):.3f}); "
-          f"records identical (all but wall clocks): {', '.join(f'{k}/{n}' for k in identical)}.")  # fmt: skip
+        print(
+            f"| {r} | {name} | {m['wall_time_s']:.3f} | {m['wall_build_s']:.3f} | "
+            f"{m['wall_plan_s']:.3f} | {1000 * planner:.1f} ms | {m['wall_sim_s']:.3f} | "
+            f"{m['wall_advance_s']:.3f} | {m['wall_skewer_s']:.3f} |"
+        )
+    ratios = [
+        rows[2 * i + 1][2]["wall_time_s"] / rows[2 * i][2]["wall_time_s"]
+        for i in range(args.rounds)
+    ]
+    print(
+        f"\nthis tree / reference, median trial per round: "
+        f"{', '.join(f'{x:.3f}' for x in ratios)} (median {statistics.median(ratios):.3f}); "
+        f"records identical (all but wall clocks): {', '.join(f'{k}/{n}' for k in identical)}."
+    )
 
 
 if __name__ == "__main__":
