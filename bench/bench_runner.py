@@ -28,15 +28,6 @@ from machine_info import describe
 
 ROOT = Path(__file__).resolve().parents[1]
 ACTIONS = ["VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90"]
-CLOCKS = ("timing_s", "ik_solve_time_s", "plan_time_s")  # the planner's wall clocks
-STAGES = (
-    "wall_time_s",
-    "wall_build_s",
-    "wall_plan_s",
-    "wall_sim_s",
-    "wall_advance_s",
-    "wall_skewer_s",
-)
 
 
 def worker(scene: str, seeds: int, out: Path) -> None:
@@ -55,8 +46,10 @@ def worker(scene: str, seeds: int, out: Path) -> None:
 
 def comparable(record: dict) -> dict:
     """A record without its wall-clock fields (the trial's and the planner's)."""
-    out = {k: v for k, v in record.items() if not k.startswith("wall_")}
-    out["plan"] = {k: v for k, v in record["plan"].items() if k not in CLOCKS}
+    from manipulation.dataset.store import _PLAN_WALL_CLOCK_KEYS, WALL_CLOCK_COLUMNS
+
+    out = {k: v for k, v in record.items() if k not in WALL_CLOCK_COLUMNS}
+    out["plan"] = {k: v for k, v in record["plan"].items() if k not in _PLAN_WALL_CLOCK_KEYS}
     return out
 
 
@@ -91,6 +84,8 @@ def main() -> None:
     if args.worker is not None:
         worker(args.scene, args.seeds, args.worker)
         return
+    from manipulation.dataset.store import WALL_CLOCK_COLUMNS as STAGES  # this tree's
+
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         ref = tmp / "reference"

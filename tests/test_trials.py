@@ -123,16 +123,16 @@ def test_sim_diverged_is_detected_and_never_a_success():
     assert record.sim_time_s < normal.sim_time_s - 0.5  # stopped, not run to the end
 
 
-def test_reasons_are_the_fixed_set():
-    assert set(REASONS) >= {
-        "success",
-        "missed",
-        "pushed_away",
-        "slipped_off",
-        "tore_off",
-        "planning_failed",
-        "sim_diverged",
-    }
+def test_the_reasons_are_the_documented_set():
+    """REASONS (what the monitor and the runner can return) is exactly the set of labels
+    docs/physics.md documents: success and the failures its Labels section names."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "physics.md").read_text()
+    section = text.split("### Labels", 1)[1].split("\n### ", 1)[0]
+    documented = set(re.findall(r"`([a-z_]+)`", section.split("Otherwise:", 1)[1]))
+    assert set(REASONS) == {"success"} | documented, (REASONS, documented)
 
 
 @pytest.mark.parametrize("action", ["VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90"])
