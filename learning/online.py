@@ -53,27 +53,21 @@ and policy state equal those of an uninterrupted run, bit for bit.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
-from functools import cached_property
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from learning import metrics
-from learning.bandit_data import PRETRAIN_SETTINGS, BanditDataset
 from learning.bandits import (
     QUERY,
-    LinearUCBModel,
     LinUCB,
     StepInfo,
-    registry,
 )
 from learning.contexts import ContextFn
-from learning.environment import EnvConfig, EpisodeRecord, Replay
 from learning.experts import Expert, Query, SuccessTable
 from learning.online_checkpoint import (
     CHECKPOINT_FILE,
@@ -94,8 +88,16 @@ from learning.online_config import (
     step_seed,
     workload_model,
 )
+from learning.online_policy import Pretraining, build_policy, pretraining_from_dataset
 from learning.online_report import STAGES, stage_times, summary_lines, write_outputs, write_png
-from learning.readings import DEFAULT_READING
+from learning.online_result import (
+    KAPPA_WINDOW,
+    OnlineResult,
+    episode_record,
+    load_result,
+    summarise,
+    table_outcome,
+)
 from learning.workload import Workload
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
@@ -110,143 +112,6 @@ __all__ = [
     "read_checkpoint", "stage_times", "step_seed", "summarise", "summary_lines", "table_outcome",
     "workload_model", "write_outputs",
 ]  # fmt: skip
-KAPPA_WINDOW = 10
-
-
-# --------------------------------------------------------------------- pretraining
-@dataclass(frozen=True, eq=False)
-class Pretraining:
-    """The bandit dataset the policy starts from and the context scale derived from it."""
-
-    data: BanditDataset
-    source: str = ""
-
-    @cached_property
-    def scale(self) -> float:
-        """The replay's global scale: the median row norm of the dataset's contexts."""
-        return float(np.median(np.linalg.norm(np.asarray(self.data.contexts), axis=1)))
-
-    @cached_property
-    def _fingerprint(self) -> str:
-        h = hashlib.sha256()
-        for arr in (self.data.contexts, self.data.food, self.data.action, self.data.success):
-            h.update(np.ascontiguousarray(arr).tobytes())
-        h.update(json.dumps(list(self.data.food_names)).encode())
-        return h.hexdigest()[:16]
-
-    def fingerprint(self) -> str:
-        return self._fingerprint
-
-
-def pretraining_from_dataset(dataset, context: ContextFn, source: str = "") -> Pretraining:
-    """Contexts of every trial of a ``manipulation.dataset`` dataset by ``context`` (for a
-    context function without precomputed contexts, e.g. pixels)."""
-    from learning.bandit_data import from_trials
-
-    rgb, depth = dataset.observations()
-    contexts = context.batch(rgb, depth, list(dataset.trials["scene"].astype(str)))
-    return Pretraining(from_trials(dataset.trials, contexts), source or str(dataset.root))
-
-
-def build_policy(config: OnlineConfig, dim: int, pretraining: Pretraining | None, fit: bool = True):
-    """The episode's policy, pretrained on the ``config.pretrain`` foods of the data
-    (``fit=False``: not fitted, for a checkpoint to overwrite)."""
-    lin = config.linucb
-    n = len(ACTIONS)
-    model = LinearUCBModel(lin, n, dim)
-    if pretraining is not None and pretraining.data.dim != dim:
-        raise BitesimError(
-            f"pretraining contexts ({pretraining.source}) have d={pretraining.data.dim}, the "
-            f"context function gives d={dim}"
-        )
-    if fit and pretraining is not None:
-        data = pretraining.data
-        foods = data.foods_with_best_pitch(PRETRAIN_SETTINGS[config.pretrain])
-        if foods:
-            replay = Replay(data, EnvConfig(scaling="global"))
-            model.pretrain(*replay.pretraining_rows(foods))
-    elif fit and config.pretrain != "none":
-        raise BitesimError(
-            f"pretraining {config.pretrain!r} needs a bandit dataset (contexts + trials); "
-            "give one, or use pretraining 'none'"
-        )
-    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(1, 0)))
-    return registry.make_policy(config.method, config.policy, n, dim, rng, model)
-
-
-# --------------------------------------------------------------------- results
-@dataclass
-class OnlineResult:
-    config: OnlineConfig
-    steps: list[dict]  # one dict per finished step (see OnlineEpisode.step)
-    summary: dict  # episode metrics (empty until the episode is complete)
-    policy: object
-    contexts: np.ndarray
-    finished: bool
-    files: list[Path] = field(default_factory=list)
-
-
-def table_outcome(table: SuccessTable | None, food: str, action: int):
-    """(s_table, best_hit, oracle) of executing ``action`` on ``food``: the table's rate,
-    whether it is a best action, and the oracle's answer (NaN, False, None without a table)."""
-    if table is None:
-        return float("nan"), False, None
-    row = table.row(food)
-    s_table = float(row[action])
-    return s_table, bool(s_table >= np.nanmax(row) - 1e-12), ACTIONS[table.best(food)]
-
-
-def episode_record(steps: list[dict]) -> EpisodeRecord:
-    """The offline environment's record of the finished steps (reward = label)."""
-    label = np.array([s["success"] for s in steps], dtype=float)
-    best = np.array([bool(s["best_hit"]) for s in steps], dtype=bool)
-    first = np.array([s.get("oracle") == s["action"] for s in steps], dtype=bool)
-    return EpisodeRecord(
-        executed=np.array([s["executed"] for s in steps], dtype=int),
-        queried=np.array([s["queried"] for s in steps], dtype=bool),
-        success_executed=label,
-        best_hit=best,
-        rewards=label,
-        item_of_step=np.array([s["item"] for s in steps], dtype=int),
-        trial_of_step=np.array([s["attempt"] for s in steps], dtype=int),
-        first_best_hit=first,
-    )
-
-
-def summarise(
-    steps: list[dict], config: OnlineConfig, with_table: bool
-) -> dict[str, float | int | None]:
-    """Episode metrics of the finished steps (see the module docstring)."""
-    if not steps:
-        return {}
-    s = episode_record(steps).summary(config.workload, KAPPA_WINDOW)
-    out: dict = {"steps": len(steps), "successes": int(sum(x["success"] for x in steps))}
-    out["queries"] = int(sum(x["queried"] for x in steps))
-    out["skipped"] = int(sum(x["skipped"] for x in steps))
-    out.update(s)
-    r_cl = s[DEFAULT_READING.cl_column]
-    out["r_kappa"] = s[DEFAULT_READING.kappa_column] if with_table else None
-    if with_table:
-        out["r_task_table"] = metrics.r_task(np.array([x["s_table"] for x in steps]))
-    else:
-        out["r_task_table"] = None
-        for key in [k for k in out if k.startswith("r_kappa_")]:
-            out[key] = None
-    out["M_wt"] = metrics.m_wt(config.w_task, s["r_task"], r_cl)
-    out["M_wc"] = metrics.m_wc(config.w_task, out["r_kappa"], r_cl) if with_table else None
-    return out
-
-
-# --------------------------------------------------------------------- checkpoints
-def load_result(out_dir: str | Path, with_table: bool = True) -> OnlineResult:
-    """The episode stored in ``out_dir``'s checkpoint (steps, contexts, config and metrics;
-    ``policy`` is None)."""
-    meta, arrays = read_checkpoint(Path(out_dir) / CHECKPOINT_FILE)
-    config = OnlineConfig.from_dict(meta["config"])
-    steps = list(meta["steps"])
-    finished = len(steps) >= config.n_steps
-    summary = summarise(steps, config, with_table) if finished else {}
-    return OnlineResult(config, steps, summary, None, arrays["contexts"], finished)
 
 
 # --------------------------------------------------------------------- the episode
