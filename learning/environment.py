@@ -70,15 +70,24 @@ class EnvConfig:
             raise ConfigError("EnvConfig.order", self.order, ORDERS)
 
 
+def global_scale(contexts: np.ndarray) -> float:
+    """The "global" scaling's divisor: the median row L2 norm of a set of contexts."""
+    return float(np.median(np.linalg.norm(np.asarray(contexts, dtype=np.float64), axis=1)))
+
+
+def divide_by_scale(x: np.ndarray, scale: float) -> np.ndarray:
+    """``x / scale`` (unchanged for a zero scale): how a context is put on the data's scale."""
+    return x / scale if scale > 0 else x
+
+
 def prepare_contexts(contexts: np.ndarray, scaling: str) -> np.ndarray:
     """Scale contexts: "global" divides by the median row norm, "l2" normalises each row."""
     contexts = np.asarray(contexts, dtype=np.float64)
-    norms = np.linalg.norm(contexts, axis=1)
     if scaling == "none":
         return contexts
     if scaling == "global":
-        scale = float(np.median(norms))
-        return contexts / scale if scale > 0 else contexts
+        return divide_by_scale(contexts, global_scale(contexts))
+    norms = np.linalg.norm(contexts, axis=1)
     if scaling == "l2":
         return contexts / np.where(norms > 0, norms, 1.0)[:, None]
     raise ConfigError("scaling", scaling, SCALINGS)

@@ -68,6 +68,7 @@ from learning.bandits import (
     StepInfo,
 )
 from learning.contexts import ContextFn
+from learning.environment import divide_by_scale
 from learning.experts import Expert, Query, SuccessTable
 from learning.online_checkpoint import (
     CHECKPOINT_FILE,
@@ -168,12 +169,12 @@ class OnlineEpisode:
         }
 
     def scale_context(self, raw: np.ndarray) -> np.ndarray:
+        """A context on the pretraining data's global scale (the replay's ``scaling=
+        "global"``), or normalised to unit length without pretraining data."""
         raw = np.asarray(raw, dtype=np.float64)
         if self.pretraining is not None:
-            scale = self.pretraining.scale
-            return raw / scale if scale > 0 else raw
-        norm = float(np.linalg.norm(raw))
-        return raw / norm if norm > 0 else raw
+            return divide_by_scale(raw, self.pretraining.scale)
+        return divide_by_scale(raw, float(np.linalg.norm(raw)))
 
     # ------------------------------------------------------------- state
     def start(self, resume: bool = False) -> None:

@@ -13,7 +13,7 @@ import numpy as np
 from learning.bandit_data import PRETRAIN_SETTINGS, BanditDataset
 from learning.bandits import LinearUCBModel, registry
 from learning.contexts import ContextFn
-from learning.environment import EnvConfig, Replay
+from learning.environment import EnvConfig, Replay, global_scale
 from learning.online_config import OnlineConfig
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
@@ -29,7 +29,7 @@ class Pretraining:
     @cached_property
     def scale(self) -> float:
         """The replay's global scale: the median row norm of the dataset's contexts."""
-        return float(np.median(np.linalg.norm(np.asarray(self.data.contexts), axis=1)))
+        return global_scale(self.data.contexts)
 
     @cached_property
     def _fingerprint(self) -> str:
