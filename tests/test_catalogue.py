@@ -75,7 +75,21 @@ def test_every_number_has_a_comment(name):
         block.append(line)
     for key in ("size_m", *RANGE_FIELDS):
         line = next(line for line in block if line.strip().startswith(key + ":"))
-        assert "#" in line, f"{name}.{key} has no source/rationale comment"
+        comment = line.partition("#")[2].strip()
+        assert len(comment.split()) >= 2, f"{name}.{key} has no source/rationale comment"
+
+
+def test_every_cited_source_key_is_defined_in_the_header():
+    """A [KEY] cited anywhere in the catalogue is one of the header's "Sources, cited by
+    key" (a typo or a dropped source would leave a number without its reference)."""
+    import re
+
+    text = catalogue_path().read_text()
+    header, _, body = text.partition("\nfoods:")
+    defined = set(re.findall(r"^#\s+\[([A-Za-z]+)\]\s", header, flags=re.M))
+    cited = set(re.findall(r"\[([A-Za-z]+)\]", body))
+    assert {"MT", "MOH", "SPANet", "LEAF", "DENS"} <= defined, defined
+    assert cited and cited <= defined, sorted(cited - defined)
 
 
 @pytest.mark.parametrize("name", METHOD_ORDER)
