@@ -22,12 +22,27 @@ def test_manipulation_is_bitesims_not_pypis():
     assert any(f.startswith("manipulation") or "__editable__" in f for f in dist_files)
 
 
-def test_cli_help_lists_subcommands():
+def test_every_subcommand_parses_to_its_own_handler():
+    """Each subcommand is registered under its name, with a help line of its own, and its
+    defaults parse to a handler of its own module (not just a name in the help text)."""
+    import argparse
+
     from learning.cli import SUBCOMMANDS, build_parser
 
-    text = build_parser().format_help()
+    parser = build_parser()
+    choices = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    assert list(choices.choices) == SUBCOMMANDS
+    helps = {a.dest: a.help for a in choices._choices_actions}
     for name in SUBCOMMANDS:
-        assert name in text
+        assert helps[name] and len(helps[name].split()) >= 3, name
+        assert choices.choices[name].format_usage().startswith(f"usage: bitesim {name}")
+    one_trial = ["--food", "carrot", "--action", "VS-0"]
+    required = {"plan": one_trial, "trial": one_trial, "sweep": ["--action", "VS-0"]}
+    required["dataset"] = ["--out", "x"]
+    for name in SUBCOMMANDS:
+        args = parser.parse_args([name, *required.get(name, [])])
+        assert args.command == name
+        assert args.func.__module__ == f"learning.cli.{name}", (name, args.func.__module__)
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["foods", "--help"], ["smoke", "--help"]])
