@@ -82,10 +82,15 @@ class ExperimentConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ConfigError(name, v, "an int >= 1")
+        seed = self.master_seed
+        if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+            raise ConfigError("master_seed", seed, "a non-negative integer")
         if not self.alphas:
             raise ConfigError("alphas", self.alphas, "at least one value")
         for a in self.alphas:
             LinUCBConfig(alpha=a, lam=self.lam)
+        if self.alpha is not None:  # a fixed evaluation alpha is checked before any work
+            LinUCBConfig(alpha=self.alpha, lam=self.lam)
         for kind in REGISTRY.values():  # every swept hyperparameter value is valid
             for value in getattr(self, kind.grid) if kind.grid else ():
                 kind.config(LinUCBConfig(lam=self.lam), value)

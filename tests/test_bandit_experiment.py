@@ -180,6 +180,25 @@ def test_cli_experiment_runs_and_reports_user_errors(tmp_path, capsys, monkeypat
     assert main(["experiment", "--synthetic", "--seeds", "0", "--out", str(out)]) == 2
 
 
+@pytest.mark.parametrize(
+    "argv, named",
+    [
+        (["experiment", "--synthetic", "--seed", "-1"], "--seed"),
+        (["experiment", "--synthetic", "--alpha", "nan", "--workers", "2"], "alpha"),
+        (["experiment", "--synthetic", "--alpha", "-1"], "alpha"),
+        (["demo", "--seed", "-1"], "--seed"),
+    ],
+)
+def test_bad_numbers_are_refused_before_any_work(argv, named, capsys, tmp_path):
+    """One line naming the option, before tuning starts (a NaN alpha with 2 workers used to
+    hang after tuning: the worker's error could not be pickled)."""
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and named in captured.err, captured.err
+    assert "tuning" not in captured.err + captured.out
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
 def test_dual_and_primal_representations_give_the_same_tables(data, config, result):
     """The experiment's fast dual form (Gram matrix over the dataset's rows) and the primal
     LinearUCBModel make the same decisions and tables (to rounding)."""

@@ -180,6 +180,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise ConfigError("--workers", args.workers, "an integer >= 1")
+    if args.seed < 0:
+        raise ConfigError("--seed", args.seed, "a non-negative integer")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

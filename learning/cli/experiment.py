@@ -170,6 +170,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise BitesimError(f"--workers must be >= 1, got {args.workers}")
+    if args.seed < 0:
+        raise BitesimError(f"--seed must be a non-negative integer, got {args.seed}")
     data, source = load_dataset(args)
     config = experiment.ExperimentConfig(
         seeds=args.seeds,
