@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 
 from manipulation.assets import models_dir
-from manipulation.errors import ConfigError, unknown_name
+from manipulation.errors import ConfigError, read_user_text, unknown_name
 
 SHAPE_SIZE_KEYS = {
     "ellipsoid": ("a", "b", "c"),
@@ -333,9 +333,7 @@ def load_catalogue(path: Path | str | None = None) -> dict[str, FoodSpec]:
 @lru_cache(maxsize=4)
 def _load_catalogue_cached(path: str, _mtime: int) -> dict[str, FoodSpec]:
     try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except FileNotFoundError:
-        raise ConfigError("catalogue", path, "an existing YAML file") from None
+        doc = yaml.safe_load(read_user_text(path, "catalogue"))
     except yaml.YAMLError as err:
         raise ConfigError("catalogue", path, f"valid YAML ({str(err).splitlines()[0]})") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("foods"), dict):

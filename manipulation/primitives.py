@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from manipulation.errors import ConfigError
+from manipulation.errors import ConfigError, read_user_text
 
 # Canonical index order of the original dataset code (method.md, "Spaces").
 ACTIONS = ("VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90")
@@ -150,9 +150,7 @@ def _load_cached(path_text: str, _stamp) -> tuple[Primitive, ...]:
     path = Path(path_text)
     source = path.name
     try:
-        doc = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError("primitive file", str(path), "an existing YAML file") from None
+        doc = yaml.safe_load(read_user_text(path, "primitive file"))
     except yaml.YAMLError as err:
         raise ConfigError(
             f"primitive file {path}", "(malformed YAML)", f"valid YAML ({str(err).splitlines()[0]})"

@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 from manipulation.assets import scenes_dir
-from manipulation.errors import ConfigError, unknown_name
+from manipulation.errors import ConfigError, read_user_text, unknown_name
 
 PLATE_WELL_RADIUS_M = 0.105  # inner face of the rim: models/tools/generate_plate.py
 # A food released "just touching" (drop height 0) starts this far into its support, so that
@@ -260,7 +260,7 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
     """Load and validate a shipped scene by name, or a scene file by path."""
     path = scene_path(name_or_path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.safe_load(read_user_text(path, "scene file"))
     except yaml.YAMLError as err:
         raise ConfigError(
             f"scene file {path}",

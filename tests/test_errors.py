@@ -54,3 +54,26 @@ def test_a_pool_worker_error_reaches_the_parent_as_itself():
             with pytest.raises(type(error)) as caught:
                 pool.submit(_raise, index).result(timeout=60)
             assert str(caught.value) == str(error)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["foods", "--catalogue", "{dir}"],
+        ["plan", "--food", "carrot", "--action", "VS-0", "--primitive", "{dir}"],
+        ["trial", "--food", "carrot", "--action", "VS-0", "--primitive", "{dir}"],
+        ["foods", "--catalogue", "{binary}"],
+        ["plan", "--food", "carrot", "--action", "VS-0", "--primitive", "{binary}"],
+    ],
+)
+def test_a_directory_or_a_binary_file_for_an_input_file_is_one_line(argv, tmp_path, capsys):
+    """Every user-named YAML file is read through errors.read_user_text: a directory, a
+    missing file or bytes that are not text give the one-line error with the path."""
+    from learning.cli import main
+
+    binary = tmp_path / "garbage.yaml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    argv = [a.format(dir=tmp_path, binary=binary) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "error:" in err and str(tmp_path) in err, err
