@@ -30,24 +30,6 @@ class ConfigError(BitesimError):
         return (type(self), (self.field, self.value, self.valid))
 
 
-def read_user_text(path, what: str, valid: str = "an existing YAML file") -> str:
-    """The text of a file the user named, or a ConfigError naming ``what`` and the path:
-    missing, a directory, unreadable, or not UTF-8 text."""
-    from pathlib import Path
-
-    path = Path(path)
-    if path.is_dir():
-        raise ConfigError(what, str(path), f"{valid}, not a directory")
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(what, str(path), valid) from None
-    except PermissionError:
-        raise ConfigError(what, str(path), f"{valid} you can read") from None
-    except (UnicodeDecodeError, OSError) as err:
-        raise ConfigError(what, str(path), f"{valid} ({type(err).__name__})") from None
-
-
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> ConfigError:
     """Error for an unknown food/scene/action name, listing the valid choices."""
     return ConfigError(kind, name, sorted(valid))

@@ -16,7 +16,8 @@ import numpy as np
 import yaml
 
 from manipulation.assets import models_dir
-from manipulation.errors import ConfigError, read_user_text, unknown_name
+from manipulation.errors import ConfigError, unknown_name
+from manipulation.user_input import read_user_text
 
 SHAPE_SIZE_KEYS = {
     "ellipsoid": ("a", "b", "c"),

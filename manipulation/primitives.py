@@ -32,7 +32,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from manipulation.errors import ConfigError, read_user_text
+from manipulation.errors import ConfigError
+from manipulation.user_input import read_user_text
 
 # Canonical index order of the original dataset code (method.md, "Spaces").
 ACTIONS = ("VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90")

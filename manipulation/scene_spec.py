@@ -15,7 +15,8 @@ import numpy as np
 import yaml
 
 from manipulation.assets import scenes_dir
-from manipulation.errors import ConfigError, read_user_text, unknown_name
+from manipulation.errors import ConfigError, unknown_name
+from manipulation.user_input import read_user_text
 
 PLATE_WELL_RADIUS_M = 0.105  # inner face of the rim: models/tools/generate_plate.py
 # A food released "just touching" (drop height 0) starts this far into its support, so that

@@ -67,7 +67,7 @@ def test_a_pool_worker_error_reaches_the_parent_as_itself():
     ],
 )
 def test_a_directory_or_a_binary_file_for_an_input_file_is_one_line(argv, tmp_path, capsys):
-    """Every user-named YAML file is read through errors.read_user_text: a directory, a
+    """Every user-named YAML file is read through user_input.read_user_text: a directory, a
     missing file or bytes that are not text give the one-line error with the path."""
     from learning.cli import main
 
@@ -77,3 +77,36 @@ def test_a_directory_or_a_binary_file_for_an_input_file_is_one_line(argv, tmp_pa
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "error:" in err and str(tmp_path) in err, err
+
+
+OUTPUT_CASES = [
+    (["smoke", "--images", "{file}"], "--images"),
+    (["trial", "--food", "carrot", "--action", "VS-0", "--plot", "{file}/x.png"], "--plot"),
+    (["trial", "--food", "carrot", "--action", "VS-0", "--replay", "{dir}"], "--replay"),
+    (["plan", "--food", "carrot", "--action", "VS-0", "--plot", "{dir}"], "--plot"),
+    (["sweep", "--action", "VS-0", "--out", "{file}"], "--out"),
+    (["dataset", "--out", "{file}"], "--out"),
+    (["online", "--out", "{file}"], "--out"),
+    (["online", "--replay", "{file}/deeper"], "--replay"),
+    (["report", "--out", "{file}"], "--out"),
+    (["report", "--json", "{dir}"], "--json"),
+    (["features", "--out", "{file}"], "--out"),
+    (["experiment", "--out", "{file}"], "--out"),
+    (["paper", "--doc", "{dir}"], "--doc"),
+    (["demo", "--out", "{file}"], "--out"),
+]
+
+
+@pytest.mark.parametrize("argv, option", OUTPUT_CASES)
+def test_an_output_path_that_cannot_be_written_is_refused_first(argv, option, tmp_path, capsys):
+    """Each subcommand's output directories and files pass the same two checks before any
+    work (manipulation/user_input.py): a file where a directory goes, a directory where a
+    file goes, or a path under a file."""
+    from learning.cli import main
+
+    a_file = tmp_path / "a_file"
+    a_file.write_text("not a directory")
+    argv = [a.format(file=a_file, dir=tmp_path) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and option in err, err

@@ -43,11 +43,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_output_paths(args: argparse.Namespace) -> None:
+    """Refuse, before any work, an output path that cannot be written: each subcommand
+    declares its output directories and files (``set_defaults(output_dirs=...,
+    output_files=...)``), and the same two rules (manipulation/user_input.py) check them."""
+    from manipulation.user_input import output_dir, output_file
+
+    for dests, check in (("output_dirs", output_dir), ("output_files", output_file)):
+        for dest in getattr(args, dests, ()):
+            value = getattr(args, dest, None)
+            if value is not None and value is not True and value is not False:
+                check(value, "--" + dest.replace("_", "-"))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``bitesim``; user errors print one line to stderr and return 2."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        check_output_paths(args)
         return int(args.func(args) or 0)
     except BitesimError as err:
         print(f"bitesim {args.command}: error: {err}", file=sys.stderr)

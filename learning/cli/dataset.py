@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="run as Ray tasks on an existing cluster (`auto`: the one this machine is in)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_dirs=("out",))
 
 
 def run(args: argparse.Namespace) -> int:

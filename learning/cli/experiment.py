@@ -74,7 +74,7 @@ def register(subparsers) -> None:
         "(each item's attempts in order)",
     )
     p.add_argument("--quick", action="store_true", help="a small grid for smoke runs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_dirs=("out",))
 
 
 def add_reading_arguments(p: argparse.ArgumentParser) -> None:

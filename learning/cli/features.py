@@ -56,7 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="training seed (default 0)")
     p.add_argument("--rgb-only", action="store_true", default=None, help="ignore the depth")
     p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_dirs=("out",))
 
 
 def config_from_args(args: argparse.Namespace):

@@ -97,7 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="N",
         help="stop after N steps of this run (continue later with --resume)",
     )
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_dirs=("out", "replay"))
 
 
 def run(args: argparse.Namespace) -> int:

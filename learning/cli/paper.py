@@ -62,7 +62,7 @@ def register(subparsers) -> None:
         help="parallel worker processes (default: all cores)",
     )
     p.add_argument("--quick", action="store_true", help="a small grid for smoke runs")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_dirs=("out",), output_files=("doc",))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -75,11 +75,6 @@ def run(args: argparse.Namespace) -> int:
             raise BitesimError(f"{flag} must be >= 1, got {value}")
     if args.original is not None and not args.original.is_file():
         raise BitesimError(f"--original: no such file: {args.original}")
-    for flag, path in (("--out", args.out), ("--doc", args.doc.parent)):
-        if path.exists() and not path.is_dir():
-            raise BitesimError(f"{flag}: {path} is a file, not a directory")
-    if args.doc.is_dir():
-        raise BitesimError(f"--doc: {args.doc} is a directory, not a file")
     grid = experiment.ExperimentConfig(master_seed=args.seed)
     if args.quick:
         grid = grid.quick()

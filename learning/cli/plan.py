@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="FILE.png",
         help="draw joint position, velocity, acceleration and jerk against time",
     )
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_files=("plot",))
 
 
 def plan_report(args) -> tuple[dict, object]:

@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--json", type=Path, default=None, metavar="FILE", help="write {food: {action: rate}}"
     )
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_dirs=("out",), output_files=("json",))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="also render the wrist camera's RGB-D view of each scene into DIR",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object per run")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_dirs=("images",))
 
 
 def run(args: argparse.Namespace) -> int:

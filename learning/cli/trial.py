@@ -31,7 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="plot tine force, food and tip height against time",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, output_files=("plot", "replay"))
 
 
 def run(args: argparse.Namespace) -> int:
