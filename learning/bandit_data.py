@@ -21,6 +21,8 @@ import numpy as np
 from manipulation.errors import BitesimError, unknown_name
 from manipulation.foods import food_names
 from manipulation.primitives import ACTIONS
+from manipulation.user_input import read_npy
+from manipulation.user_input import read_table as read_user_table
 
 PITCHES = ("VS", "TV", "TA")
 ACTION_PITCH = np.array([PITCHES.index(a.split("-")[0]) for a in ACTIONS])
@@ -176,7 +178,7 @@ def load_original(path: str | Path) -> BanditDataset:
     if not path.is_file():
         raise BitesimError(f"no such file: {path}")
     if path.suffix == ".npy":
-        rows = np.load(path, allow_pickle=False)
+        rows = read_npy(path, "original-format rows")
     elif path.suffix == ".csv":
         import pandas as pd
 
@@ -237,13 +239,7 @@ def from_trials(table, contexts: np.ndarray) -> BanditDataset:
 def read_table(path: Path, expected: str = "a .parquet or .csv table"):
     """A pandas table from a .parquet or .csv file; other suffixes are a BitesimError
     saying what was ``expected``."""
-    import pandas as pd
-
-    if path.suffix == ".parquet":
-        return pd.read_parquet(path)
-    if path.suffix == ".csv":
-        return pd.read_csv(path)
-    raise BitesimError(f"{path}: expected {expected}")
+    return read_user_table(path, "table", expected)
 
 
 def load_trials(trials_path: str | Path, contexts_path: str | Path) -> BanditDataset:
@@ -255,7 +251,7 @@ def load_trials(trials_path: str | Path, contexts_path: str | Path) -> BanditDat
     table = read_table(trials_path, "a .parquet or .csv trial table")
     if contexts_path.suffix != ".npy":
         raise BitesimError(f"{contexts_path}: expected a .npy context array")
-    return from_trials(table, np.load(contexts_path, allow_pickle=False))
+    return from_trials(table, read_npy(contexts_path, "contexts", "a .npy context array (N x d)"))
 
 
 # --------------------------------------------------------------------- synthetic data

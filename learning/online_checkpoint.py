@@ -10,6 +10,7 @@ import numpy as np
 
 from manipulation.atomic import atomic_write
 from manipulation.errors import BitesimError
+from manipulation.user_input import DECODE_ERRORS
 
 CHECKPOINT_FILE = "checkpoint.npz"
 CHECKPOINT_VERSION = 1
@@ -26,7 +27,7 @@ def read_checkpoint(path: Path) -> tuple[dict, dict[str, np.ndarray]]:
         with np.load(path, allow_pickle=False) as f:
             arrays = {k: f[k] for k in f.files}
         meta = json.loads(str(arrays.pop("meta")))
-    except (OSError, ValueError, KeyError) as err:
+    except DECODE_ERRORS as err:
         raise BitesimError(f"{path}: not a readable online checkpoint ({err})") from None
     if meta.get("version") != CHECKPOINT_VERSION:
         version = meta.get("version")

@@ -8,7 +8,11 @@ fails at its end for a path it could have refused at its start. Each failure is 
 
 from __future__ import annotations
 
+import json
+import zipfile
 from pathlib import Path
+
+import numpy as np
 
 from manipulation.errors import ConfigError
 
@@ -57,3 +61,57 @@ def output_file(path, option: str) -> Path:
     if blocker is not None:
         raise ConfigError(option, str(path), f"a file path; {blocker} is a file")
     return path
+
+
+# Errors a decoder raises on a truncated, garbage or wrong-format file: NumPy's (ValueError,
+# EOFError, OSError), zip's (BadZipFile), Arrow's (ArrowInvalid is a ValueError), JSON's
+# (JSONDecodeError is a ValueError), missing members (KeyError).
+DECODE_ERRORS = (ValueError, EOFError, OSError, KeyError, zipfile.BadZipFile)
+
+
+def _reason(err: BaseException) -> str:
+    text = str(err).splitlines()[0] if str(err) else ""
+    return f"{type(err).__name__}: {text}"[:160] if text else type(err).__name__
+
+
+def read_json(path, what: str, valid: str = "a JSON file"):
+    """A JSON document from a file the user named (or one a run wrote), decoded or refused."""
+    text = read_user_text(path, what, valid)
+    try:
+        return json.loads(text)
+    except ValueError as err:
+        raise ConfigError(what, str(path), f"{valid} ({_reason(err)})") from None
+
+
+def read_npy(path, what: str, valid: str = "a .npy array saved without pickles"):
+    """An array from a .npy file, never unpickled; a garbage or truncated file is refused."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(what, str(path), valid)
+    with path.open("rb") as f:
+        magic = f.read(6)
+    if magic != b"\x93NUMPY":  # NumPy blames pickles for any file without its header
+        raise ConfigError(what, str(path), f"{valid} (no NumPy .npy header)")
+    try:
+        array = np.load(path, allow_pickle=False)
+    except ValueError as err:
+        if "pickled" in str(err):
+            raise ConfigError(what, str(path), f"{valid} (it holds Python objects)") from None
+        raise ConfigError(what, str(path), f"{valid} ({_reason(err)})") from None
+    except DECODE_ERRORS as err:
+        raise ConfigError(what, str(path), f"{valid} ({_reason(err)})") from None
+    return array
+
+
+def read_table(path, what: str, valid: str = "a .parquet or .csv table"):
+    """A pandas table from a .parquet or .csv file; other suffixes or an unreadable file are
+    refused."""
+    import pandas as pd
+
+    path = Path(path)
+    if path.suffix not in (".parquet", ".csv") or not path.is_file():
+        raise ConfigError(what, str(path), valid)
+    try:
+        return pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
+    except DECODE_ERRORS as err:
+        raise ConfigError(what, str(path), f"{valid} ({_reason(err)})") from None

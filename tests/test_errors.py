@@ -4,10 +4,12 @@ its own one-line error, never as a hang (an unpicklable exception leaves the par
 
 from __future__ import annotations
 
+import io
 import multiprocessing
 import pickle
 from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
 import pytest
 
 from manipulation.errors import BitesimError, ConfigError
@@ -110,3 +112,59 @@ def test_an_output_path_that_cannot_be_written_is_refused_first(argv, option, tm
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and option in err, err
+
+
+def _garbage(path, kind: str):
+    if kind == "random":
+        path.write_bytes(np.random.default_rng(0).bytes(4096))
+    elif kind == "truncated":
+        buffer = io.BytesIO()
+        np.save(buffer, np.ones((50, 8)))
+        path.write_bytes(buffer.getvalue()[:100])
+    elif kind == "pickled":
+        np.save(path, np.array(["a", {"b": 1}], dtype=object), allow_pickle=True)
+    return path
+
+
+@pytest.mark.parametrize("kind", ["random", "truncated", "pickled"])
+def test_a_garbage_npy_is_one_line_naming_the_file(kind, tmp_path, capsys):
+    from learning.cli import main
+
+    trials = tmp_path / "trials.csv"
+    trials.write_text("food,scene,action,success\napple,isolated,VS-0,True\n")
+    contexts = _garbage(tmp_path / "contexts.npy", kind)
+    for argv in (
+        ["experiment", "--contexts", str(contexts), "--trials", str(trials)],
+        ["experiment", "--original", str(contexts)],
+    ):
+        assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "contexts.npy" in err and "pickled" not in err, err
+
+
+@pytest.mark.parametrize("broken", ["trials", "manifest"])
+def test_a_broken_dataset_file_is_one_line_for_report(broken, tmp_path, capsys):
+    """A truncated trials.parquet (ArrowInvalid) or a malformed manifest.json
+    (JSONDecodeError) used to be tracebacks."""
+    from learning.cli import main
+
+    root = tmp_path / "ds"
+    root.mkdir()
+    (root / "manifest.json").write_text('{"schema_version": 1}' if broken == "trials" else "{oops")
+    (root / "trials.parquet").write_bytes(b"PAR1" + bytes(200))
+    assert main(["report", "--dataset", str(root), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and ("parquet" in err or "manifest" in err), err
+
+
+@pytest.mark.parametrize("kind", ["random", "truncated", "empty"])
+def test_a_broken_online_checkpoint_is_refused_cleanly(kind, tmp_path):
+    from learning.online_checkpoint import atomic_savez, read_checkpoint
+
+    path = tmp_path / "checkpoint.npz"
+    atomic_savez(path, {"meta": np.array('{"version": 1}'), "x": np.ones((64, 64))})
+    data = path.read_bytes()
+    path.write_bytes({"random": bytes(range(256)) * 8, "truncated": data[: len(data) // 2],
+                      "empty": b""}[kind])  # fmt: skip
+    with pytest.raises(BitesimError, match="not a readable online checkpoint"):
+        read_checkpoint(path)

@@ -24,6 +24,7 @@ from manipulation.errors import BitesimError
 from manipulation.foods import food_names, get_food
 from manipulation.primitives import ACTIONS
 from manipulation.scene_spec import scene_names
+from manipulation.user_input import read_json, read_table
 
 SCHEMA_VERSION = 1
 DEPTH_SCALE_M = 1e-4  # depth is stored as uint16 in units of 0.1 mm; 0 = no return
@@ -277,7 +278,6 @@ class Dataset:
 
 def load_dataset(root: str | Path) -> Dataset:
     """Open a consolidated dataset directory (``trials.parquet`` + ``manifest.json``)."""
-    import pandas as pd
 
     root = Path(root)
     manifest_path = root / MANIFEST_FILE
@@ -286,10 +286,12 @@ def load_dataset(root: str | Path) -> Dataset:
             " (a run in progress? rerun `bitesim dataset` to finish it)" if part_paths(root) else ""
         )
         raise BitesimError(f"{root}: not a dataset: no {MANIFEST_FILE} and {TRIALS_FILE}{hint}")
-    manifest = json.loads(manifest_path.read_text())
-    if manifest.get("schema_version") != SCHEMA_VERSION:
+    manifest = read_json(manifest_path, "dataset manifest", "the JSON manifest bitesim wrote")
+    if not isinstance(manifest, dict) or manifest.get("schema_version") != SCHEMA_VERSION:
+        manifest = manifest if isinstance(manifest, dict) else {}
         raise BitesimError(
             f"{root}: dataset schema version {manifest.get('schema_version')}, this code reads "
             f"version {SCHEMA_VERSION}; regenerate it with `bitesim dataset`"
         )
-    return Dataset(root, manifest, pd.read_parquet(root / TRIALS_FILE))
+    table = read_table(root / TRIALS_FILE, "dataset trials", "the Parquet table bitesim wrote")
+    return Dataset(root, manifest, table)
