@@ -262,6 +262,9 @@ def _range(name: str, key: str, raw, limits: tuple[float, float]) -> tuple[float
     return lo, hi
 
 
+CATALOGUE_SCHEMA_VERSION = 1  # models/foods.yaml's schema_version
+
+
 def parse_food(name: str, raw: dict) -> FoodSpec:
     """Validate one catalogue entry; errors name the field and its valid values."""
     if not isinstance(raw, dict):
@@ -278,6 +281,10 @@ def parse_food(name: str, raw: dict) -> FoodSpec:
     for key in required + list(RANGE_FIELDS):
         if key not in raw:
             raise ConfigError(f"foods.{name}.{key}", None, "a value (field is required)")
+    known = set(required) | set(RANGE_FIELDS) | {"mesh", "lamina_thickness_m"}
+    unknown = sorted(set(raw) - known)
+    if unknown:  # a typo would otherwise silently fall back to nothing
+        raise unknown_name(f"foods.{name} field", unknown[0], known)
     shape = raw["shape"]
     if shape not in SHAPE_SIZE_KEYS:
         raise unknown_name(f"foods.{name}.shape", shape, SHAPE_SIZE_KEYS)
@@ -339,6 +346,15 @@ def _load_catalogue_cached(path: str, _mtime: int) -> dict[str, FoodSpec]:
         raise ConfigError("catalogue", path, f"valid YAML ({str(err).splitlines()[0]})") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("foods"), dict):
         raise ConfigError("catalogue", path, "a YAML mapping with a 'foods' mapping")
+    if doc.get("schema_version") != CATALOGUE_SCHEMA_VERSION:
+        raise ConfigError(
+            f"catalogue {path}: schema_version", doc.get("schema_version"),
+            f"{CATALOGUE_SCHEMA_VERSION} (the version this code reads)",
+        )  # fmt: skip
+    extra = sorted(set(doc) - {"schema_version", "foods"})
+    if extra:
+        top = ("schema_version", "foods")
+        raise unknown_name(f"catalogue {path}: top-level key", extra[0], top)
     specs = [parse_food(name, raw) for name, raw in doc["foods"].items()]
     indices = [s.index for s in specs]
     if sorted(indices) != list(range(len(specs))):

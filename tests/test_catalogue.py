@@ -163,6 +163,10 @@ def _valid_doc():
             lambda d: d["foods"]["kale"].update(lamina_thickness_m=[0.01, 0.02]),
             "foods.kale.lamina_thickness_m",
         ),
+        (lambda d: d["foods"]["apple"].update(frictoin=[0.3, 0.4]), "foods.apple field"),
+        (lambda d: d.update(schema_version=99), "catalogue *: schema_version"),
+        (lambda d: d.pop("schema_version"), "catalogue *: schema_version"),
+        (lambda d: d.update(food={}), "catalogue *: top-level key"),
     ],
 )
 def test_bad_catalogue_names_the_field(tmp_path, mutate, field):
@@ -170,7 +174,11 @@ def test_bad_catalogue_names_the_field(tmp_path, mutate, field):
     mutate(doc)
     with pytest.raises(ConfigError) as err:
         load_catalogue(_write(tmp_path, doc))
-    assert err.value.field == field
+    if "*" in field and field.startswith("catalogue"):  # the message names the file
+        prefix, suffix = field.split("*")
+        assert err.value.field.startswith(prefix) and err.value.field.endswith(suffix)
+    else:
+        assert err.value.field == field
     assert "valid" in str(err.value)
 
 
