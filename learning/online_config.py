@@ -14,6 +14,7 @@ from learning.bandits import ExpDecayConfig, LinUCBConfig, QueryGapConfig, regis
 from learning.scoring import METHODS
 from learning.workload import MAIN, MODELS, WorkloadConfig
 from manipulation.errors import ConfigError
+from manipulation.user_input import check_names
 
 EXPERTS = ("oracle", "human")
 
@@ -22,6 +23,9 @@ def _default_scenes() -> tuple[str, ...]:
     from manipulation.scene_spec import scene_names
 
     return tuple(scene_names())
+
+
+MAX_STEPS = 100_000  # an episode's whole plan is made up front (~200 B a step)
 
 
 @dataclass(frozen=True)
@@ -59,19 +63,16 @@ class OnlineConfig:
             raise ConfigError("w_task", self.w_task, "a number in (0, 1)")
         if not isinstance(self.workload, WorkloadConfig):
             raise ConfigError("workload", self.workload, "a WorkloadConfig")
-        for kind, names, valid in (
-            ("foods", self.foods, food_names()),
-            ("scenes", self.scenes, scene_names()),
-        ):
-            if not names:
-                raise ConfigError(kind, "(empty)", sorted(valid))
-            for name in names:
-                if name not in valid:
-                    raise ConfigError(kind, name, sorted(valid))
+        check_names("foods", self.foods, food_names(), "foods")
+        check_names("scenes", self.scenes, scene_names(), "scenes")
         for name in ("items", "attempts"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 1:
                 raise ConfigError(name, v, "an int >= 1")
+        if self.items * self.attempts > MAX_STEPS:  # the plan is made up front
+            raise ConfigError(
+                "items x attempts", self.items * self.attempts, f"at most {MAX_STEPS} steps"
+            )
         if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
             raise ConfigError("seed", self.seed, "an int >= 0")
         if self.expert not in EXPERTS:

@@ -115,3 +115,20 @@ def read_table(path, what: str, valid: str = "a .parquet or .csv table"):
         return pd.read_parquet(path) if path.suffix == ".parquet" else pd.read_csv(path)
     except DECODE_ERRORS as err:
         raise ConfigError(what, str(path), f"{valid} ({_reason(err)})") from None
+
+
+def check_names(option: str, names, valid, kind: str = "name") -> tuple[str, ...]:
+    """``names`` as a tuple of known names without repeats; one rule for every subcommand
+    that takes a list of foods, scenes or actions."""
+    from manipulation.errors import unknown_name
+
+    names = tuple(names)
+    valid = tuple(valid)
+    if not names:
+        raise ConfigError(option, "(empty)", sorted(valid))
+    for name in names:
+        if name not in valid:
+            raise unknown_name(kind, name, valid)
+    if len(set(names)) != len(names):
+        raise ConfigError(option, " ".join(names), "names without repeats")
+    return names

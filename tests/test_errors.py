@@ -168,3 +168,25 @@ def test_a_broken_online_checkpoint_is_refused_cleanly(kind, tmp_path):
                       "empty": b""}[kind])  # fmt: skip
     with pytest.raises(BitesimError, match="not a readable online checkpoint"):
         read_checkpoint(path)
+
+
+@pytest.mark.parametrize(
+    "argv, option",
+    [
+        (["sweep", "--action", "VS-0", "--foods", "apple", "apple"], "--foods"),
+        (["sweep", "--action", "VS-0", "--scenes", "wall", "wall"], "--scenes"),
+        (["dataset", "--out", "{tmp}/ds", "--foods", "apple", "apple"], "--foods"),
+        (["online", "--out", "{tmp}/on", "--foods", "apple", "apple"], "foods"),
+        (["online", "--out", "{tmp}/on", "--items", "1000000000"], "items x attempts"),
+    ],
+)
+def test_repeated_names_and_huge_episodes_are_refused_before_any_work(argv, option, tmp_path,
+                                                                       capsys):  # fmt: skip
+    """One rule for lists of names (user_input.check_names): a repeated food would run the
+    same trials twice; a billion-step episode would plan itself out of memory."""
+    from learning.cli import main
+
+    assert main([a.format(tmp=tmp_path) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and option in err, err
+    assert not (tmp_path / "ds").exists() and not (tmp_path / "on").exists()

@@ -24,16 +24,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from manipulation.errors import ConfigError
-    from manipulation.foods import food_names, get_food
+    from manipulation.foods import food_names
     from manipulation.primitives import get_primitive
     from manipulation.scene_spec import load_scene, scene_names
     from manipulation.sweep import run_sweep, write_report
+    from manipulation.user_input import check_names
 
     get_primitive(args.action)
-    foods = args.foods or food_names()
+    foods = check_names("--foods", args.foods or food_names(), food_names(), "food")
     scenes = args.scenes or scene_names()
-    for f in foods:
-        get_food(f)
+    if len(set(scenes)) != len(scenes):
+        raise ConfigError("--scenes", " ".join(scenes), "names without repeats")
     for s in scenes:
         load_scene(s)
     if not 1 <= args.seeds <= 1000:

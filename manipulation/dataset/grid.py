@@ -6,10 +6,11 @@ import hashlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
-from manipulation.errors import ConfigError, unknown_name
+from manipulation.errors import ConfigError
 from manipulation.foods import food_names
 from manipulation.primitives import ACTIONS
 from manipulation.scene_spec import scene_names
+from manipulation.user_input import check_names
 
 DEFAULT_TRIALS_PER_SCENE = 10  # the original dataset: 10 per scene, 30 per food and action
 
@@ -67,14 +68,7 @@ class DatasetGrid:
             ("scene", self.scenes, _default_scenes()),
             ("action", self.actions, _default_actions()),
         ):
-            object.__setattr__(self, f"{kind}s", tuple(names))
-            if not names:
-                raise ConfigError(f"--{kind}s", "(empty)", sorted(valid))
-            for name in names:
-                if name not in valid:
-                    raise unknown_name(kind, name, valid)
-            if len(set(names)) != len(names):
-                raise ConfigError(f"--{kind}s", " ".join(names), "names without repeats")
+            object.__setattr__(self, f"{kind}s", check_names(f"--{kind}s", names, valid, kind))
         if isinstance(self.trials, bool) or not isinstance(self.trials, int):
             raise ConfigError("--trials", self.trials, "an integer in [1, 10000]")
         if not 1 <= self.trials <= 10000:
