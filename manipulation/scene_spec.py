@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from manipulation.assets import scenes_dir
+from manipulation.assets import models_dir, scenes_dir
 from manipulation.errors import ConfigError, unknown_name
 from manipulation.user_input import read_user_text
 
@@ -178,6 +178,7 @@ def parse_scene(doc, path: Path) -> SceneSpec:
     directives = doc.get("directives")
     if not isinstance(directives, list) or not directives:
         raise ConfigError(f"{where}.directives", directives, "a non-empty list of model directives")
+    _check_model_files(where, directives)
     b = _mapping(
         f"{where}.bitesim",
         doc.get("bitesim"),
@@ -255,6 +256,26 @@ def parse_scene(doc, path: Path) -> SceneSpec:
         wall=wall,
         bed=bed,
     )
+
+
+PACKAGE_PREFIX = "package://bitesim/"
+
+
+def _check_model_files(where: str, directives: list) -> None:
+    """Each ``add_model`` of this project's package names a file that exists (Drake would
+    fail only when the scene is built, with its own error)."""
+    for k, directive in enumerate(directives):
+        model = directive.get("add_model") if isinstance(directive, dict) else None
+        file = model.get("file") if isinstance(model, dict) else None
+        if isinstance(file, str) and file.startswith(PACKAGE_PREFIX):
+            path = models_dir() / file[len(PACKAGE_PREFIX) :]
+            if not path.is_file():
+                shipped = sorted(
+                    PACKAGE_PREFIX + str(p.relative_to(models_dir()))
+                    for p in models_dir().rglob("*")
+                    if p.suffix in (".urdf", ".sdf")
+                )
+                raise ConfigError(f"{where}.directives[{k}].add_model.file", file, shipped)
 
 
 def load_scene(name_or_path: str | Path) -> SceneSpec:

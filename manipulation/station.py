@@ -311,7 +311,14 @@ def build_station(
         sap_near_rigid_threshold=scene.plant.sap_near_rigid_threshold,
     )
     plant, scene_graph = AddMultibodyPlant(plant_config, builder)
-    ProcessModelDirectives(LoadModelDirectivesFromString(scene.directives_yaml), make_parser(plant))
+    directives = LoadModelDirectivesFromString(scene.directives_yaml)
+    try:
+        ProcessModelDirectives(directives, make_parser(plant))
+    except RuntimeError as err:  # a user's scene or model file Drake cannot load
+        text = str(err).strip()
+        first = text.splitlines()[0][:200] if text else type(err).__name__
+        where = f"scene {scene.name}: model directives"
+        raise ConfigError(where, "(not loadable)", f"models Drake loads; {first}") from None
     arm_cfg = options.arm
     if not plant.HasModelInstanceNamed(arm_cfg.model_instance):
         raise ConfigError("arm.model_instance", arm_cfg.model_instance, "a model in the scene")

@@ -190,3 +190,22 @@ def test_repeated_names_and_huge_episodes_are_refused_before_any_work(argv, opti
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and option in err, err
     assert not (tmp_path / "ds").exists() and not (tmp_path / "on").exists()
+
+
+@pytest.mark.parametrize("file", ["package://bitesim/jaco/missing.urdf", "{tmp}/missing.urdf"])
+def test_a_scene_naming_a_missing_model_is_one_line(file, tmp_path, capsys):
+    """A package file is checked when the scene loads; anything else Drake cannot load is
+    caught where the station is built, and worded alike."""
+    import yaml
+
+    from learning.cli import main
+    from manipulation.assets import scenes_dir
+
+    doc = yaml.safe_load((scenes_dir() / "isolated.yaml").read_text())
+    doc["directives"].append({"add_model": {"name": "extra", "file": file.format(tmp=tmp_path)}})
+    doc["bitesim"]["name"] = "extra"
+    scene = tmp_path / "extra.yaml"
+    scene.write_text(yaml.safe_dump(doc))
+    assert main(["plan", "--food", "carrot", "--action", "VS-0", "--scene", str(scene)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "missing.urdf" in err, err
