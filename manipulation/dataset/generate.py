@@ -17,6 +17,7 @@ import sys
 import time
 from dataclasses import dataclass
 
+from manipulation.atomic import DirectoryLock
 from manipulation.dataset.grid import DatasetGrid, TrialKey
 from manipulation.dataset.store import (
     code_version,
@@ -131,15 +132,20 @@ def generate_dataset(
 ) -> GenerationResult:
     """Run every trial of ``grid`` (default: the full grid) not yet under ``root``; consolidate.
 
-    Safe to interrupt at any point: finished trials are on disk; rerunning continues.
+    Safe to interrupt at any point: finished trials are on disk; rerunning continues. A
+    second run into the same directory while this one runs is refused.
     """
     from pathlib import Path
 
-    from tqdm import tqdm
-
     grid = DatasetGrid() if grid is None else grid
     root = Path(root)
-    root.mkdir(parents=True, exist_ok=True)
+    with DirectoryLock(root, "bitesim dataset"):  # one writer; stale temporaries removed
+        return _generate(root, grid, workers, ray_address, progress)
+
+
+def _generate(root, grid: DatasetGrid, workers, ray_address, progress) -> GenerationResult:
+    from tqdm import tqdm
+
     t0 = time.perf_counter()
     _check_compatible(root, grid.master_seed, catalogue_hash())
     done = done_trial_ids(root)
