@@ -209,3 +209,36 @@ def test_a_scene_naming_a_missing_model_is_one_line(file, tmp_path, capsys):
     assert main(["plan", "--food", "carrot", "--action", "VS-0", "--scene", str(scene)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "missing.urdf" in err, err
+
+
+@pytest.mark.parametrize("damage", ["missing", "truncated", "short"])
+def test_report_checks_the_image_shards_against_the_manifest(damage, tmp_path, capsys):
+    """`report` used to succeed on a dataset whose shards were missing or corrupt."""
+    import shutil
+
+    from learning.cli import main
+    from manipulation.dataset.store import IMAGES_DIR, consolidate, write_part
+
+    root = tmp_path / "ds"
+    for k, food in enumerate(("apple", "banana", "apple")):
+        record = {"scene": "isolated", "food": food, "action": "VS-0", "seed": k, "trial": k,
+                  "success": bool(k % 2), "reason": "success" if k % 2 else "missed",
+                  "food_params": {}, "plan": {}, "events": [], "t_puncture_s": None,
+                  "t_release_s": None}  # fmt: skip
+        rgb, depth = np.full((4, 4, 3), k, np.uint8), np.full((4, 4), 0.3, np.float32)
+        write_part(root, f"isolated/{food}/VS-0/{k}", record, rgb, depth)
+    consolidate(root, {"master_seed": 0, "schema_version": 1})
+    shard = sorted((root / IMAGES_DIR).glob("*.npz"))[0]
+    if damage == "missing":
+        shard.unlink()
+    elif damage == "truncated":
+        shard.write_bytes(shard.read_bytes()[:300])
+    else:  # a readable shard with too few images
+        with np.load(shard) as z:
+            np.savez(shard, rgb=z["rgb"][:0], depth=z["depth"][:0])
+    out = tmp_path / "out"
+    assert main(["report", "--dataset", str(root), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and shard.name in err, err
+    assert main(["report", "--dataset", str(root), "--out", str(out), "--no-verify"]) == 0
+    shutil.rmtree(out)

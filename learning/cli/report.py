@@ -34,6 +34,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--json", type=Path, default=None, metavar="FILE", help="write {food: {action: rate}}"
     )
+    p.add_argument(
+        "--no-verify",
+        action="store_true",
+        help="skip the check of the row count and image shards against the manifest",
+    )
     p.set_defaults(func=run, output_dirs=("out",), output_files=("json",))
 
 
@@ -52,7 +57,10 @@ def run(args: argparse.Namespace) -> int:
         path = args.dataset
         if not path.is_dir():
             raise BitesimError(f"--dataset {path}: no such directory")
-    result = report.build_report(load_dataset(path))
+    dataset = load_dataset(path)
+    if not args.no_verify:
+        dataset.verify()  # row count and image shards against the manifest
+    result = report.build_report(dataset)
     files = report.write_report(result, args.out)
     if args.json is not None:
         files.append(report.write_json(result, args.json))

@@ -24,7 +24,7 @@ from manipulation.errors import BitesimError
 from manipulation.foods import food_names, get_food
 from manipulation.primitives import ACTIONS
 from manipulation.scene_spec import scene_names
-from manipulation.user_input import read_json, read_table
+from manipulation.user_input import DECODE_ERRORS, read_json, read_table
 
 SCHEMA_VERSION = 1
 DEPTH_SCALE_M = 1e-4  # depth is stored as uint16 in units of 0.1 mm; 0 = no return
@@ -243,8 +243,30 @@ class Dataset:
         path = self.root / IMAGES_DIR / f"{name}.npz"
         if not path.is_file():
             raise BitesimError(f"{path}: image shard missing (regenerate the dataset)")
-        with np.load(path, allow_pickle=False) as z:
-            return z["rgb"], z["depth"]
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                return z["rgb"], z["depth"]
+        except DECODE_ERRORS as err:
+            raise BitesimError(
+                f"{path}: image shard unreadable ({type(err).__name__}; regenerate the dataset)"
+            ) from None
+
+    def verify(self) -> None:
+        """Check the dataset against its manifest: the row count, and every image shard
+        present, readable and holding the rows the table points to (a BitesimError names
+        the first problem)."""
+        n = self.manifest.get("n_trials")
+        if n is not None and n != len(self.trials):
+            raise BitesimError(f"{self.root}: {len(self.trials)} trials, the manifest says {n}")
+        table = self.trials
+        for name in self.manifest.get("image_shards", ()):
+            rgb, depth = self.shard(name)
+            rows = table["image_row"][table["image_shard"] == name]
+            if len(rgb) != len(depth) or (len(rows) and int(rows.max()) >= len(rgb)):
+                raise BitesimError(
+                    f"{self.root / IMAGES_DIR / name}.npz: {len(rgb)} images, the table "
+                    f"needs {int(rows.max()) + 1 if len(rows) else 0} (regenerate the dataset)"
+                )
 
     def observations(self, rows=None) -> tuple[np.ndarray, np.ndarray]:
         """RGB (N, H, W, 3) uint8 and depth (N, H, W) float32 m (NaN: no return) for the
