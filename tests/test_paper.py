@@ -158,7 +158,8 @@ def test_bitesim_paper_writes_the_report(tmp_path, capsys, monkeypatch):
     capsys.readouterr()
     (tmp_path / "file").write_text("x")
     assert main(["paper", "--out", str(tmp_path / "file"), "--no-shipped"]) == 2
-    assert "is a file" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--out" in err and "not a file" in err, err
     assert main(["paper", "--workers", "0"]) == 2
     assert main(["paper", "--original", str(tmp_path / "nope.npy")]) == 2
     assert "no such file" in capsys.readouterr().err
