@@ -22,7 +22,7 @@ w_task or holding the one chosen at 0.7, kappa's rule and ties) is a
 the episodes do not depend on it, so :meth:`ExperimentResult.tables_for` scores the same
 episodes under any reading. When the tuned alpha lies on an edge of the grid, the grid is
 extended past that edge (``alpha_extensions`` times, by factors of 2) and the tuning reports
-its whole curve. Seeds come from ``SeedSequence(master_seed, spawn_key=...)``: the same
+its whole curve. Seeds come from the master seed's named streams (:mod:`learning.seeds`): the same
 master seed gives bit-identical tables.
 """
 
@@ -46,6 +46,7 @@ from learning.bandits.registry import REGISTRY, make_policy, policy_config
 from learning.environment import EnvConfig, Replay, plan_episode, prepare_contexts, run_episode
 from learning.readings import DEFAULT_READING, Reading
 from learning.scoring import summarise
+from learning.seeds import generator
 from learning.workload import MODELS
 from manipulation.errors import ConfigError
 
@@ -195,19 +196,17 @@ def _pretrained(setting: str) -> GramUCBModel | LinearUCBModel:
     return models[setting]
 
 
-def _seed(master: int, kind: int, index: int) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence(master, spawn_key=(kind, index)))
-
-
 def run_cell(cell: Cell) -> list[dict]:
     """Run one episode; one summary row per workload model it can be scored under."""
     replay: Replay = _STATE["replay"]
     cfg: ExperimentConfig = _STATE["config"]
-    plan = plan_episode(replay, _STATE["validation"], _seed(cfg.master_seed, 0, cell.data_seed))
+    plan = plan_episode(
+        replay, _STATE["validation"], generator(cfg.master_seed, "episode_plan", cell.data_seed)
+    )
     steps = plan.n_steps
     model = _pretrained(cell.pretrain).copy(extra_capacity=steps)
     lin = LinUCBConfig(alpha=cell.alpha, lam=cfg.lam, bias=cfg.bias)
-    rng = _seed(cfg.master_seed, 1, cell.policy_seed)
+    rng = generator(cfg.master_seed, "policy", cell.policy_seed)
     n, d = replay.n_actions, replay.contexts.shape[1]
     config = policy_config(cell.method, lin, None if math.isnan(cell.param) else cell.param)
     policy = make_policy(cell.method, config, n, d, rng, model)

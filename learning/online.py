@@ -28,8 +28,8 @@ Decisions (method.md leaves them open; they follow :mod:`learning.environment`):
   ``scenes``. Every attempt is a *fresh piece* of the item's food (its own trial seed, so its
   own size, pose and perception error), like the replay's ``fresh_observation=True``.
 * Trial seeds: ``sha256("bitesim-online/{seed}/{t}")`` (63 bits); the item plan from
-  ``SeedSequence(seed, spawn_key=(3,))``; the policy's Generator from
-  ``SeedSequence(seed, spawn_key=(1, 0))`` (policy seed 0 of ``learning.experiment``).
+  ``learning.seeds.generator(seed, "online_plan")``; the policy's Generator from
+  ``generator(seed, "policy", 0)`` (policy seed 0 of ``learning.experiment``).
 * Contexts are divided by one global scale, the median row norm of the pretraining
   dataset's contexts (the replay's ``scaling="global"``); without a dataset each context is
   scaled to unit norm. The policy appends the bias.

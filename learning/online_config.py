@@ -7,11 +7,10 @@ from __future__ import annotations
 import hashlib
 from dataclasses import asdict, dataclass, field
 
-import numpy as np
-
 from learning.bandit_data import PRETRAIN_SETTINGS
 from learning.bandits import ExpDecayConfig, LinUCBConfig, QueryGapConfig, registry
 from learning.scoring import METHODS
+from learning.seeds import generator
 from learning.workload import MAIN, MODELS, WorkloadConfig
 from manipulation.errors import ConfigError
 from manipulation.user_input import check_names
@@ -157,7 +156,7 @@ def step_seed(master: int, t: int) -> int:
 
 def plan_online(config: OnlineConfig) -> list[PlannedStep]:
     """The items, their scenes and every step's trial seed (fixed by the master seed)."""
-    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(3,)))
+    rng = generator(config.seed, "online_plan")
     foods: list[str] = []
     while len(foods) < config.items:
         foods += [config.foods[i] for i in rng.permutation(len(config.foods))]

@@ -15,6 +15,7 @@ from learning.bandits import LinearUCBModel, registry
 from learning.contexts import ContextFn
 from learning.environment import EnvConfig, Replay, global_scale
 from learning.online_config import OnlineConfig
+from learning.seeds import generator
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
 
@@ -75,5 +76,5 @@ def build_policy(config: OnlineConfig, dim: int, pretraining: Pretraining | None
             f"pretraining {config.pretrain!r} needs a bandit dataset (contexts + trials); "
             "give one, or use pretraining 'none'"
         )
-    rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(1, 0)))
+    rng = generator(config.seed, "policy", 0)  # policy seed 0 of learning.experiment
     return registry.make_policy(config.method, config.policy, n, dim, rng, model)

@@ -23,6 +23,7 @@ import numpy as np
 
 from learning.bandit_data import ORIGINAL_SCENES, BanditDataset, linear_contexts
 from learning.calibration import POOLED, load_reference
+from learning.seeds import generator
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
 
@@ -59,7 +60,7 @@ def real_robot_dataset(
     ``seed`` fixes the contexts and the order of outcomes within a cell."""
     if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 1:
         raise BitesimError(f"context dimension must be an int >= 1, got {dim!r}")
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(7,)))
+    rng = generator(seed, "real_table_contexts")
     counts = real_robot_counts(reference)
     foods = tuple(sorted({c[0] for c in counts}))
     food, scene, action, success = [], [], [], []

@@ -153,3 +153,21 @@ def test_interleaved_order_keeps_each_items_attempts_in_order(seed, trials, food
 def test_env_order_is_validated():
     with pytest.raises(ConfigError, match="order"):
         EnvConfig(order="random")
+
+
+def test_the_named_learning_streams_keep_their_historical_keys():
+    """learning.seeds names the spawn keys the code always used; a changed key would change
+    every table and the paper comparison, so the keys are pinned here."""
+    import numpy as np
+
+    from learning.seeds import STREAM_KEYS, generator
+
+    assert STREAM_KEYS == {"episode_plan": 0, "policy": 1, "online_plan": 3,
+                           "real_table_contexts": 7}  # fmt: skip
+    for stream, index in (("episode_plan", (4,)), ("policy", (0,)), ("online_plan", ())):
+        key = (STREAM_KEYS[stream], *index)
+        expected = np.random.default_rng(np.random.SeedSequence(11, spawn_key=key))
+        assert (
+            generator(11, stream, *index).integers(0, 2**62, 4).tolist()
+            == expected.integers(0, 2**62, 4).tolist()
+        )
