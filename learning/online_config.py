@@ -4,7 +4,6 @@ and the seeded plan of items, scenes and trial seeds (see :mod:`learning.online`
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import asdict, dataclass, field
 
 from learning.bandit_data import PRETRAIN_SETTINGS
@@ -13,6 +12,7 @@ from learning.scoring import METHODS
 from learning.seeds import generator
 from learning.workload import MAIN, MODELS, WorkloadConfig
 from manipulation.errors import ConfigError
+from manipulation.seeding import hashed_seed
 from manipulation.user_input import check_names
 
 EXPERTS = ("oracle", "human")
@@ -150,8 +150,8 @@ class PlannedStep:
 
 
 def step_seed(master: int, t: int) -> int:
-    text = f"bitesim-online/{master}/{t}".encode()
-    return int.from_bytes(hashlib.sha256(text).digest()[:8], "big") & (2**63 - 1)
+    """Online step ``t``'s trial seed (manipulation.seeding.hashed_seed)."""
+    return hashed_seed(f"bitesim-online/{master}/{t}")
 
 
 def plan_online(config: OnlineConfig) -> list[PlannedStep]:

@@ -7,6 +7,8 @@ random choice never shifts the numbers an old one sees. Streams are
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 # Fixed stream indices: append new names, never reorder (that would change old results).
@@ -22,3 +24,11 @@ def stream(seed: int, name: str) -> np.random.Generator:
     return np.random.default_rng(
         np.random.SeedSequence(int(seed), spawn_key=(STREAMS.index(name),))
     )
+
+
+def hashed_seed(text: str) -> int:
+    """A 63-bit trial seed from a text naming the trial: the first 8 bytes of its SHA-256.
+
+    Used where a seed must depend on what a trial is, not on how many came before it (the
+    dataset grid's cells, the online loop's steps)."""
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "big") & (2**63 - 1)

@@ -64,6 +64,11 @@ def test_trial_seed_depends_only_on_the_cell():
     assert all(full[k.trial_id] == k.seed for k in narrow.keys())
     assert len(set(full.values())) == len(full) == 16 * 3 * 6 * 2
     assert trial_seed(0, "wall", "kiwi", "TA-90", 0) != trial_seed(1, "wall", "kiwi", "TA-90", 0)
+    # The shipped dataset's seeds: a change of the hash would silently make another dataset.
+    assert trial_seed(0, "isolated", "apple", "VS-0", 3) == 540162909139265075
+    from learning.online_config import step_seed
+
+    assert step_seed(0, 5) == 7769012959339180186  # the online loop's step seeds, likewise
 
 
 @pytest.mark.parametrize(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
@@ -10,6 +9,7 @@ from manipulation.errors import ConfigError
 from manipulation.foods import food_names
 from manipulation.primitives import ACTIONS
 from manipulation.scene_spec import scene_names
+from manipulation.seeding import hashed_seed
 from manipulation.user_input import check_names
 
 DEFAULT_TRIALS_PER_SCENE = 10  # the original dataset: 10 per scene, 30 per food and action
@@ -48,8 +48,7 @@ def trial_seed(master_seed: int, scene: str, food: str, action: str, k: int) -> 
     It depends only on the cell, not on which other cells a run includes, so a narrowed
     grid (``--foods apple``) reproduces exactly the same trials as the full one.
     """
-    text = f"bitesim-trial/{master_seed}/{scene}/{food}/{action}/{k}".encode()
-    return int.from_bytes(hashlib.sha256(text).digest()[:8], "big") & (2**63 - 1)
+    return hashed_seed(f"bitesim-trial/{master_seed}/{scene}/{food}/{action}/{k}")
 
 
 @dataclass(frozen=True)
