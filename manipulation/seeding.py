@@ -12,7 +12,9 @@ import hashlib
 import numpy as np
 
 # Fixed stream indices: append new names, never reorder (that would change old results).
-STREAMS = ("food_params", "food_pose", "perception", "sim", "bandit", "human")
+# (Indices 3-5 were "sim", "bandit", "human", never used: the learning side's streams are
+# learning/seeds.py. A new simulator stream takes index 3.)
+STREAMS = ("food_params", "food_pose", "perception")
 
 
 def stream(seed: int, name: str) -> np.random.Generator:
