@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 
-from machine_info import describe
+from machine_info import describe, publish
 
 for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_name] = "1"  # one core (OPENBLAS_CORETYPE, if set, is left alone)
@@ -310,10 +310,7 @@ def main() -> int:
             f"5 seeds) on a synthetic 2048-d dataset of 2880 trials, "
             f"{args.workers} workers: **{wall:.1f} s** wall (target <= 300 s).",
         ]
-    report = "\n".join(lines) + "\n"
-    print(report)
-    if args.write:
-        args.write.write_text(report)
+    publish(lines, args.write)
     return 0
 
 

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from machine_info import describe
+from machine_info import describe, publish
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -112,10 +112,7 @@ def main() -> int:
         f"{ips_with_read:.0f} images/s |",
         f"| reading {n} observations / preprocessing | {t_read:.2f} s / {t_pre:.2f} s |",
     ]
-    report = "\n".join(lines) + "\n"
-    print(report)
-    if args.write:
-        args.write.write_text(report)
+    publish(lines, args.write)
     return 0
 
 

@@ -24,6 +24,7 @@ ACTIONS = ["VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90"]
 
 
 def main() -> None:
+    from manipulation.dataset.store import WALL_CLOCK_COLUMNS
     from manipulation.execute import run_trial
     from manipulation.foods import food_names
 
@@ -48,15 +49,7 @@ def main() -> None:
         f"{len(records)} trials ({len(planned)} simulated)"
     )
     print("\n| quantity | median | p90 |\n|---|---|---|")
-    for key in (
-        "wall_time_s",
-        "wall_build_s",
-        "wall_plan_s",
-        "wall_sim_s",
-        "wall_advance_s",
-        "wall_skewer_s",
-        "sim_time_s",
-    ):
+    for key in (*WALL_CLOCK_COLUMNS, "sim_time_s"):
         rs = (
             planned
             if key in ("wall_sim_s", "wall_advance_s", "wall_skewer_s", "sim_time_s")

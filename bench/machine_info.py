@@ -1,4 +1,5 @@
-"""One line describing the machine and package versions, for benchmark reports."""
+"""One line describing the machine and package versions, and the printing of a report,
+for benchmark scripts."""
 
 from __future__ import annotations
 
@@ -30,3 +31,11 @@ def describe(packages: tuple[str, ...] = ()) -> str:
             parts.append(f"{name} (not installed)")
     now = datetime.datetime.now(datetime.timezone.utc)
     return ", ".join(parts) + f", {now:%Y-%m-%d %H:%M} UTC"
+
+
+def publish(lines: list[str], write: Path | None) -> None:
+    """Print a report's Markdown lines, and write them to ``write`` when it is given."""
+    report = "\n".join(lines) + "\n"
+    print(report)
+    if write:
+        Path(write).write_text(report)

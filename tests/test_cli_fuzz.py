@@ -75,7 +75,7 @@ def _cases():
             many = action.nargs in ("+", "*")
             if action.choices:
                 cases.append((command, [opt, "bogus"], "bogus"))
-            elif kind == "int":
+            elif kind in ("int", "integer"):  # int, or learning.cli.options.integer(low)
                 cases.append((command, [opt, "abc"], opt))
                 cases.append((command, [opt, "1.5"], opt))
                 if (command, opt) not in ALLOWED_NEGATIVE:

@@ -69,6 +69,14 @@ class LinUCBConfig:
         _require_real("LinUCBConfig.tie_tol", self.tie_tol, 0.0, 1e-3)
 
 
+def _require_querying(config, parameter: str) -> None:
+    """A querying policy's config: its one parameter a real >= 0, and the LinUCB it acts by."""
+    owner = type(config).__name__
+    _require_real(f"{owner}.{parameter}", getattr(config, parameter), 0.0)
+    if not isinstance(config.linucb, LinUCBConfig):
+        raise ConfigError(f"{owner}.linucb", config.linucb, "a LinUCBConfig")
+
+
 @dataclass(frozen=True)
 class ExpDecayConfig:
     """Exp-Decay: on the first trial of the N-th food item (N = items seen before it, so the
@@ -81,9 +89,7 @@ class ExpDecayConfig:
     linucb: LinUCBConfig = field(default_factory=LinUCBConfig)
 
     def __post_init__(self) -> None:
-        _require_real("ExpDecayConfig.c", self.c, 0.0)
-        if not isinstance(self.linucb, LinUCBConfig):
-            raise ConfigError("ExpDecayConfig.linucb", self.linucb, "a LinUCBConfig")
+        _require_querying(self, "c")
 
 
 @dataclass(frozen=True)
@@ -97,6 +103,4 @@ class QueryGapConfig:
     linucb: LinUCBConfig = field(default_factory=LinUCBConfig)
 
     def __post_init__(self) -> None:
-        _require_real("QueryGapConfig.w", self.w, 0.0)
-        if not isinstance(self.linucb, LinUCBConfig):
-            raise ConfigError("QueryGapConfig.linucb", self.linucb, "a LinUCBConfig")
+        _require_querying(self, "w")

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from .config import ExpDecayConfig
-from .linucb import LinearUCBModel, LinUCB
+from .linucb import LinUCB
 from .policy import QUERY, StepInfo
 
 
@@ -19,15 +19,9 @@ class ExpDecay(LinUCB):
     or not it leads to a query, so the coin flips of a policy seed do not depend on the model.
     """
 
-    def __init__(
-        self,
-        config: ExpDecayConfig,
-        n_actions: int,
-        dim: int,
-        rng: np.random.Generator | None = None,
-        model: LinearUCBModel | None = None,
-    ):
-        super().__init__(config.linucb, n_actions, dim, rng, model)
+    def __init__(self, config: ExpDecayConfig, *args, **kwargs):
+        """``LinUCB``'s arguments (n_actions, dim, rng, model), with this config."""
+        super().__init__(config.linucb, *args, **kwargs)
         self.decay = config
 
     def query_probability(self, item_index: int) -> float:

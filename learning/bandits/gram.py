@@ -20,10 +20,13 @@ a row index in place of the context, so every policy runs on it unchanged.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
 from .config import LinUCBConfig
+from .ridge import grow_inverse
 
 
 def gram_matrix(contexts: np.ndarray, bias: bool) -> np.ndarray:
@@ -101,13 +104,8 @@ class GramArm:
         k = self.k
         if k + 1 > self._rows.size:
             self._reserve(max(2 * self._rows.size, 8))
-        s = self.lam * (1.0 + q)  # Schur complement lam + K[x,x] - z^T M z
         M = self._M
-        if k:
-            M[:k, :k] += np.outer(m, m) / s
-            M[:k, k] = -m / s
-            M[k, :k] = -m / s
-        M[k, k] = 1.0 / s
+        grow_inverse(M, k, m, self.lam * (1.0 + q))  # Schur complement lam + K[x,x] - z^T M z
         self._rows[k], self._r[k] = row, float(reward)
         self.k = k + 1
         self._weights[: k + 1] = M[: k + 1, : k + 1] @ self._r[: k + 1]
@@ -154,12 +152,6 @@ class GramUCBModel:
             arm.fit_batch(rows[mine], rewards[mine])
 
     def copy(self, extra_capacity: int = 0) -> GramUCBModel:
-        new = GramUCBModel.__new__(GramUCBModel)
-        new.config, new.n_actions, new.dim, new.gram = (
-            self.config,
-            self.n_actions,
-            self.dim,
-            self.gram,
-        )
+        new = copy.copy(self)  # config, sizes and the shared Gram matrix
         new.arms = [arm.copy(extra_capacity) for arm in self.arms]
         return new

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from .config import LinUCBConfig
@@ -63,13 +65,7 @@ class LinearUCBModel:
 
     def copy(self, extra_capacity: int = 0) -> LinearUCBModel:
         """An independent copy (e.g. of a pretrained model for a new episode)."""
-        new = LinearUCBModel.__new__(LinearUCBModel)
-        new.config, new.n_actions, new.dim, new.feature_dim = (
-            self.config,
-            self.n_actions,
-            self.dim,
-            self.feature_dim,
-        )
+        new = copy.copy(self)  # config and sizes; the arms and the cache are replaced
         new.arms = [arm.copy(extra_capacity) for arm in self.arms]
         new._last_raw = new._last_features = None
         return new

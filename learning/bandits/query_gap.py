@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .config import QueryGapConfig
-from .linucb import LinearUCBModel, LinUCB
+from .linucb import LinUCB
 from .policy import QUERY, StepInfo, argmax_random_ties
 
 
@@ -25,17 +25,11 @@ class LinUCBQueryGap(LinUCB):
     ``last_gap`` and ``last_threshold`` hold the two sides of the latest decision (why it
     asked or not), NaN before the first."""
 
-    def __init__(
-        self,
-        config: QueryGapConfig,
-        n_actions: int,
-        dim: int,
-        rng: np.random.Generator | None = None,
-        model: LinearUCBModel | None = None,
-    ):
+    def __init__(self, config: QueryGapConfig, n_actions: int, *args, **kwargs):
+        """``LinUCB``'s arguments (n_actions, dim, rng, model), with this config."""
         if n_actions < 2:
             raise ValueError("LinUCB-QG needs at least 2 actions")
-        super().__init__(config.linucb, n_actions, dim, rng, model)
+        super().__init__(config.linucb, n_actions, *args, **kwargs)
         self.gap_config = config
         self.last_gap = self.last_threshold = float("nan")
 

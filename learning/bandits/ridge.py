@@ -21,11 +21,24 @@ array object reuses them, so a decide + update step touches each matrix once.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 from scipy.linalg import blas, cho_factor, cho_solve
 
 _SYMV = {np.float64: blas.dsymv, np.float32: blas.ssymv}
 _SYR = {np.float64: blas.dsyr, np.float32: blas.ssyr}
+
+
+def grow_inverse(M: np.ndarray, k: int, m: np.ndarray, s: float) -> None:
+    """Border the inverse ``M[:k, :k]`` of a symmetric matrix by one row and column, in place:
+    ``m`` is the old inverse times the new off-diagonal column and ``s`` the Schur complement
+    of the new diagonal entry (block inversion)."""
+    if k:
+        M[:k, :k] += np.outer(m, m) / s
+        M[:k, k] = -m / s
+        M[k, :k] = -m / s
+    M[k, k] = 1.0 / s
 
 
 class RidgeArm:
@@ -135,13 +148,7 @@ class RidgeArm:
             q = float(x @ v)
             if k + 1 > self._U.shape[0]:
                 self._reserve(min(max(2 * self._U.shape[0], 8), max(self.dense_after, k + 1)))
-            s = self.lam * (1.0 + q)  # Schur complement lam + x.x - z^T M z
-            M = self._M
-            if k:
-                M[:k, :k] += np.outer(m, m) / s
-                M[:k, k] = -m / s
-                M[k, :k] = -m / s
-            M[k, k] = 1.0 / s
+            grow_inverse(self._M, k, m, self.lam * (1.0 + q))  # lam + x.x - z^T M z
             self._U[k] = x
         self.theta += (float(reward) - float(self.theta @ x)) / (1.0 + q) * v
         self.n_obs += 1
@@ -228,13 +235,7 @@ class RidgeArm:
 
     def copy(self, extra_capacity: int = 0) -> RidgeArm:
         """An independent copy, with room for ``extra_capacity`` more low-rank rows."""
-        new = RidgeArm.__new__(RidgeArm)
-        new.dim, new.lam, new.dense_after, new.dtype = (
-            self.dim,
-            self.lam,
-            self.dense_after,
-            self.dtype,
-        )
+        new = copy.copy(self)  # sizes and settings; every array is replaced below
         new.theta = self.theta.copy()
         new.n_obs = self.n_obs
         new._cache_x, new._cache = None, ()

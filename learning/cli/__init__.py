@@ -1,9 +1,11 @@
 """The ``bitesim`` command line: one entry point, one module per subcommand.
 
-Each subcommand module exposes ``register(subparsers)``, which adds its parser and sets
-``func`` (called with the parsed namespace, returning an exit code). The CLI holds no
-logic: it parses, calls importable functions and prints. Heavy imports (pydrake, torch)
-happen inside the subcommand functions so ``bitesim --help`` stays fast.
+Each subcommand module's docstring gives its help: the summary line reads
+``"``bitesim NAME``: one-line help."`` and the next paragraph is the description
+``bitesim NAME --help`` prints. The module exposes ``add_arguments(parser)``, which adds its
+options and sets ``func`` (called with the parsed namespace, returning an exit code). The
+CLI holds no logic: it parses, calls importable functions and prints. Heavy imports
+(pydrake, torch) happen inside the subcommand functions so ``bitesim --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -32,6 +34,17 @@ SUBCOMMANDS = [
 ]
 
 
+def command_help(name: str, docstring: str) -> tuple[str, str]:
+    """(help, description) of subcommand ``name`` from its module's docstring."""
+    summary, _, rest = docstring.strip().partition("\n\n")
+    prefix = f"``bitesim {name}``: "
+    if not summary.startswith(prefix):
+        raise ValueError(f"learning.cli.{name}: docstring must start with {prefix!r}")
+    help_text = " ".join(summary[len(prefix) :].split()).rstrip(".")
+    description = " ".join(rest.partition("\n\n")[0].split())
+    return help_text, description or help_text
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every subcommand registered."""
     parser = argparse.ArgumentParser(
@@ -40,7 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in SUBCOMMANDS:
-        importlib.import_module(f"learning.cli.{name}").register(sub)
+        module = importlib.import_module(f"learning.cli.{name}")
+        help_text, description = command_help(name, module.__doc__ or "")
+        module.add_arguments(sub.add_parser(name, help=help_text, description=description))
     return parser
 
 

@@ -1,36 +1,32 @@
-"""``bitesim dataset``: generate (or resume) the labelled trial dataset."""
+"""``bitesim dataset``: generate the labelled dataset (trials + observations), resumable, in
+parallel.
+
+Run the grid foods x scenes x actions x trials (default: the original dataset's 16 x 3 x 6 x
+10) and store each trial's record and pre-acquisition RGB-D observation as it finishes
+(docs/dataset.md). Interrupt at any time; rerunning the same command continues where it
+stopped.
+"""
 
 from __future__ import annotations
 
 import argparse
 
+from learning.cli import options
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "dataset",
-        help="generate the labelled dataset (trials + observations), resumable, in parallel",
-        description="Run the grid foods x scenes x actions x trials (default: the original "
-        "dataset's 16 x 3 x 6 x 10) and store each trial's record and pre-acquisition RGB-D "
-        "observation as it finishes (docs/dataset.md). Interrupt at any time; rerunning the "
-        "same command continues where it stopped.",
-    )
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="dataset directory")
-    p.add_argument("--foods", nargs="+", default=None, help="foods (default: all 16)")
-    p.add_argument("--scenes", nargs="+", default=None, help="scenes (default: all 3)")
-    p.add_argument("--actions", nargs="+", default=None, help="actions (default: all 6)")
+    for flag in ("--foods", "--scenes", "--actions"):
+        options.add_names(p, flag, flag[2:])
     p.add_argument(
         "--trials", type=int, default=10, help="trials per food, scene and action (default 10)"
     )
-    p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
-    p.add_argument(
-        "--ray",
-        default=None,
-        metavar="ADDRESS",
-        help="run as Ray tasks on an existing cluster (`auto`: the one this machine is in)",
-    )
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--force", action="store_true", help="allow a grid of more than 20000 trials")
+    options.add_seed(p)
+    options.add_workers(p, what="local processes")
+    options.add_value(p, "--ray", "ADDRESS", "run as Ray tasks on an existing cluster (`auto`: "
+                      "the one this machine is in)")  # fmt: skip
+    options.add_flag(p, "--quiet", "no progress bar")
+    options.add_flag(p, "--force", "allow a grid of more than 20000 trials")
     p.set_defaults(func=run, output_dirs=("out",))
 
 
@@ -53,8 +49,6 @@ def run(args: argparse.Namespace) -> int:
 
     check_run_size("trials (foods x scenes x actions x --trials)", grid.size,
                    MAX_TRIALS_UNFORCED, args.force)  # fmt: skip
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError("--workers", args.workers, "a positive integer")
     if args.ray is not None and args.workers is not None:
         raise ConfigError("--workers", args.workers, "not given with --ray (Ray schedules)")
     result = generate_dataset(args.out, grid, args.workers, args.ray, progress=not args.quiet)

@@ -1,4 +1,8 @@
-"""``bitesim demo``: the main job on the shipped defaults, with no arguments.
+"""``bitesim demo``: the main job on the shipped defaults.
+
+The paper's main comparison (LinUCB vs Exp-Decay vs LinUCB-QG at w_task = 0.7, both metrics)
+on the shipped dataset, a short online episode with live Drake trials and the oracle expert,
+a Meshcat replay of one acquisition, the Pareto plot and the success-rate heatmap.
 
 1. The paper's main comparison - LinUCB vs Exp-Decay vs LinUCB-QG at w_task = 0.7, both
    weighted metrics (M_wt, M_wc), both workload models - from the full ``bitesim
@@ -30,6 +34,7 @@ import time
 from pathlib import Path
 
 from learning import shipped
+from learning.cli import options
 
 W_TASK = 0.7
 ONLINE_ITEMS, ONLINE_ATTEMPTS = 4, 3
@@ -37,18 +42,10 @@ ONLINE_SCENES = ("isolated",)  # the food alone on the plate
 MINI_GRID = dict(foods=("banana", "carrot", "strawberry"), scenes=("isolated",), trials=2)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "demo",
-        help="the main job on the shipped defaults",
-        description="The paper's main comparison (LinUCB vs Exp-Decay vs LinUCB-QG at w_task "
-        "= 0.7, both metrics) on the shipped dataset, a short online episode with live Drake "
-        "trials and the oracle expert, a Meshcat replay of one acquisition, the Pareto plot "
-        "and the success-rate heatmap.",
-    )
-    p.add_argument("--out", type=Path, default=Path("out/demo"), help="output directory")
-    p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
-    p.add_argument("--workers", type=int, default=2, help="processes for the comparison")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    options.add_path(p, "--out", "out/demo", "output directory")
+    options.add_seed(p)
+    options.add_workers(p, default=2, what="processes for the comparison")
     p.set_defaults(func=run, output_dirs=("out",))
 
 
@@ -176,12 +173,6 @@ def heatmap(out: Path, dataset: Path) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    from manipulation.errors import ConfigError
-
-    if args.workers < 1:
-        raise ConfigError("--workers", args.workers, "an integer >= 1")
-    if args.seed < 0:
-        raise ConfigError("--seed", args.seed, "a non-negative integer")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

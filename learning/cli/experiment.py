@@ -1,11 +1,16 @@
-"""``bitesim experiment``: the paper's full bandit evaluation on a dataset."""
+"""``bitesim experiment``: run the bandit evaluation (LinUCB tuning, Exp-Decay, LinUCB-QG,
+tables, plots).
+
+LinUCB alpha tuning, then LinUCB vs Exp-Decay vs LinUCB-QG under both workload models and
+every w_task; writes Markdown/CSV tables and Pareto plots.
+"""
 
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
+from learning.cli import options
 from manipulation.errors import BitesimError
 
 # The dataset used when no --contexts/--trials/--original/--synthetic is given: the shipped
@@ -13,13 +18,7 @@ from manipulation.errors import BitesimError
 DEFAULT_SOURCE = "shipped"
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "experiment",
-        help="run the bandit evaluation (LinUCB tuning, Exp-Decay, LinUCB-QG, tables, plots)",
-        description="LinUCB alpha tuning, then LinUCB vs Exp-Decay vs LinUCB-QG under both "
-        "workload models and every w_task; writes Markdown/CSV tables and Pareto plots.",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
     src = p.add_argument_group(f"dataset (default: {DEFAULT_SOURCE})")
     src.add_argument("--contexts", type=Path, help=".npy array of contexts (N x d)")
     src.add_argument(
@@ -36,35 +35,13 @@ def register(subparsers) -> None:
     src.add_argument(
         "--synthetic", action="store_true", help="a synthetic dataset with known linear structure"
     )
-    src.add_argument(
-        "--synthetic-dim",
-        type=int,
-        default=2048,
-        metavar="D",
-        help="context dimension of --synthetic (default 2048)",
-    )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=Path("results/experiment"),
-        metavar="DIR",
-        help="output folder (default results/experiment)",
-    )
+    options.add_count(src, "--synthetic-dim", 2048, "context dimension of --synthetic", "D")
+    options.add_path(p, "--out", "results/experiment", "output folder")
     p.add_argument("--seeds", type=int, default=5, help="data seeds (default 5)")
     p.add_argument("--policy-seeds", type=int, default=5, help="Exp-Decay policy seeds (default 5)")
-    p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="parallel worker processes (default: all cores)",
-    )
-    p.add_argument(
-        "--alpha",
-        type=float,
-        default=None,
-        help="use this alpha for the evaluation instead of the tuned one",
-    )
+    options.add_seed(p)
+    options.add_workers(p)
+    options.add_number(p, "--alpha", "use this alpha for the evaluation instead of the tuned one")
     add_reading_arguments(p)
     p.add_argument(
         "--order",
@@ -73,7 +50,7 @@ def register(subparsers) -> None:
         help="items' attempts in consecutive blocks (default), or interleaved at random "
         "(each item's attempts in order)",
     )
-    p.add_argument("--quick", action="store_true", help="a small grid for smoke runs")
+    options.add_quick(p)
     p.set_defaults(func=run, output_dirs=("out",))
 
 
@@ -156,8 +133,6 @@ def load_dataset(args: argparse.Namespace):
             bandit_data.load_trials(shipped.TRIALS, shipped.CONTEXTS),
             f"shipped dataset {shipped.CONTEXTS.parent}",
         )
-    if args.synthetic_dim < 1:
-        raise BitesimError(f"--synthetic-dim must be >= 1, got {args.synthetic_dim}")
     return (
         bandit_data.synthetic_dataset(dim=args.synthetic_dim, seed=args.seed),
         f"synthetic (d={args.synthetic_dim}, seed {args.seed})",
@@ -168,12 +143,6 @@ def run(args: argparse.Namespace) -> int:
     from learning import experiment, experiment_report
     from learning.environment import EnvConfig
 
-    if args.workers < 1:
-        raise BitesimError(f"--workers must be >= 1, got {args.workers}")
-    if args.seed < 0:
-        raise BitesimError(f"--seed must be a non-negative integer, got {args.seed}")
-    if args.synthetic_dim < 1:  # checked whether or not --synthetic uses it
-        raise BitesimError(f"--synthetic-dim must be >= 1, got {args.synthetic_dim}")
     config = experiment.ExperimentConfig(  # validated before the data is loaded (or built)
         seeds=args.seeds,
         policy_seeds=args.policy_seeds,

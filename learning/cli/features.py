@@ -1,10 +1,16 @@
-"""``bitesim features``: train the SPANet-style network (or load it) and write the contexts."""
+"""``bitesim features``: train the SPANet-style network and write the bandit contexts.
+
+Train the SPANet-style success network on the dataset's per-trial labels (by default on the
+D_p foods only) or load it with --weights, then write the contexts (N x d float32, rows
+aligned with trials.parquet), the weights with their metadata, the training curve and a
+report (MAE against the per-food mean baseline, ridge R^2 of contexts against pixels).
+"""
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
+from learning.cli import options
 from learning.shipped import BANDIT_DIR, DATASET_DIR
 
 DEFAULT_DATASET = DATASET_DIR
@@ -12,37 +18,12 @@ DEFAULT_OUT = BANDIT_DIR
 TRAINING_OPTIONS = ("train_foods", "epochs", "dim", "seed", "rgb_only")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "features",
-        help="train the SPANet-style network and write the bandit contexts",
-        description="Train the SPANet-style success network on the dataset's per-trial labels "
-        "(by default on the D_p foods only) or load it with --weights, then write the "
-        "contexts (N x d float32, rows aligned with trials.parquet), the weights with their "
-        "metadata, the training curve and a report (MAE against the per-food mean baseline, "
-        "ridge R^2 of contexts against pixels).",
-    )
-    p.add_argument(
-        "--dataset",
-        type=Path,
-        default=DEFAULT_DATASET,
-        metavar="DIR",
-        help=f"trial dataset (default {DEFAULT_DATASET})",
-    )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=DEFAULT_OUT,
-        metavar="DIR",
-        help=f"output folder (default {DEFAULT_OUT}, where `bitesim experiment` looks)",
-    )
-    p.add_argument(
-        "--weights",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help="load these weights (.pt with its .json metadata beside) instead of training",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    options.add_path(p, "--dataset", str(DEFAULT_DATASET), "trial dataset")
+    options.add_path(p, "--out", str(DEFAULT_OUT), "output folder, where `bitesim experiment` "
+                     "looks")  # fmt: skip
+    options.add_path(p, "--weights", None, "load these weights (.pt with its .json metadata "
+                     "beside) instead of training", "FILE")  # fmt: skip
     p.add_argument(
         "--train-foods",
         nargs="+",
@@ -53,9 +34,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--epochs", type=int, default=None, help="training epochs (default 8)")
     p.add_argument("--dim", type=int, default=None, help="context dimension d (default 2048)")
-    p.add_argument("--seed", type=int, default=None, help="training seed (default 0)")
+    options.add_seed(p, "training seed", default=None)
     p.add_argument("--rgb-only", action="store_true", default=None, help="ignore the depth")
-    p.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    p.add_argument("--threads", type=options.COUNT, default=2, help="torch threads (default 2)")
     p.set_defaults(func=run, output_dirs=("out",))
 
 
@@ -75,8 +56,6 @@ def config_from_args(args: argparse.Namespace):
 def run(args: argparse.Namespace) -> int:
     from manipulation.errors import BitesimError
 
-    if args.threads < 1:
-        raise BitesimError(f"--threads must be >= 1, got {args.threads}")
     if args.train_foods is not None and len(set(args.train_foods)) != len(args.train_foods):
         # (each name is checked against the dataset's foods, or "all", when it is read)
         raise BitesimError(f"--train-foods: got {' '.join(args.train_foods)!r}; valid: names "

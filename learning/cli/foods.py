@@ -1,4 +1,8 @@
-"""``bitesim foods``: the food catalogue as a table."""
+"""``bitesim foods``: print the food catalogue.
+
+Print the food catalogue (models/foods.yaml): shape, sizes, nominal mass, stiffness,
+friction and strengths of every food. Ranges are shown as lo-hi.
+"""
 
 from __future__ import annotations
 
@@ -8,13 +12,7 @@ import json
 FORMATS = ("table", "markdown", "csv", "json")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "foods",
-        help="print the food catalogue",
-        description="Print the food catalogue (models/foods.yaml): shape, sizes, nominal mass, "
-        "stiffness, friction and strengths of every food. Ranges are shown as lo-hi.",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=FORMATS, default="table", help="output format")
     p.add_argument("--catalogue", default=None, help="a catalogue YAML file (default: shipped)")
     p.set_defaults(func=run)

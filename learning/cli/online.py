@@ -1,7 +1,14 @@
-"""``bitesim online``: the closed loop - a bandit learns from simulated acquisitions, asking
-the oracle or a person at the terminal; checkpointed after every step, ``--resume`` continues.
+"""``bitesim online``: run an online episode: render, context, decide/ask, simulate, learn.
+
+Food items arrive one by one; for each attempt the wrist camera's view is rendered and
+turned into a context, the policy chooses a robot action or asks the expert (the oracle of
+the success table, or you at the terminal), the action is planned and simulated in Drake and
+its success label is the reward. Live progress per step, a summary at the end; the state is
+checkpointed after every step (continue an interrupted episode with --resume).
+
 The command parses its options into :class:`learning.online_run.OnlineOptions` and calls
-:func:`learning.online_run.run_online`."""
+:func:`learning.online_run.run_online`.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +16,7 @@ import argparse
 from pathlib import Path
 
 from learning.bandits.registry import methods
+from learning.cli import options
 from learning.online_run import DEFAULT_OUT
 from learning.shipped import CONTEXTS as SHIPPED_CONTEXTS
 from learning.shipped import DATASET_DIR as SHIPPED_DATASET_DIR
@@ -16,17 +24,7 @@ from learning.shipped import TRIALS as SHIPPED_TRIALS
 from learning.shipped import WEIGHTS as SHIPPED_WEIGHTS
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "online",
-        help="run an online episode: render, context, decide/ask, simulate, learn",
-        description="Food items arrive one by one; for each attempt the wrist camera's view is "
-        "rendered and turned into a context, the policy chooses a robot action or asks the "
-        "expert (the oracle of the success table, or you at the terminal), the action is "
-        "planned and simulated in Drake and its success label is the reward. Live progress "
-        "per step, a summary at the end; the state is checkpointed after every step "
-        "(continue an interrupted episode with --resume).",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("policy")
     g.add_argument("--method", choices=methods(), default=None,
                    help="policy (default LinUCB-QG)")  # fmt: skip
@@ -48,7 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--scenes", nargs="+", default=None, help="scenes (default: all)")
     e.add_argument("--items", type=int, default=None, help="food items (default 4)")
     e.add_argument("--attempts", type=int, default=None, help="attempts per item (default 3)")
-    e.add_argument("--seed", type=int, default=None, help="master seed (default 0)")
+    options.add_seed(e, default=None)
     e.add_argument("--expert", choices=("oracle", "human"), default=None,
                    help="who answers queries (default oracle)")  # fmt: skip
     e.add_argument("--preview", choices=("auto", "color", "ascii", "none"), default="auto",
@@ -62,36 +60,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="context function: the trained network, or block-averaged pixels "
                    "(default auto: the network; without --weights, the one trained on the "
                    "shipped dataset, built on first use)")  # fmt: skip
-    d.add_argument("--weights", type=Path, default=None, metavar="FILE",
-                   help=f"network weights (default {SHIPPED_WEIGHTS})")  # fmt: skip
-    d.add_argument(
-        "--bandit-trials",
-        type=Path,
-        default=None,
-        metavar="FILE",
-        help=f"pretraining trial table for the network (default {SHIPPED_TRIALS})",
-    )
-    d.add_argument("--bandit-contexts", type=Path, default=None, metavar="FILE",
-                   help=f"its contexts (default {SHIPPED_CONTEXTS})")  # fmt: skip
-    d.add_argument("--dataset", type=Path, default=None, metavar="DIR",
-                   help="trial dataset whose observations give the pixel contexts' "
-                   f"pretraining data (default {SHIPPED_DATASET_DIR})")  # fmt: skip
+    options.add_path(d, "--weights", None, "network weights", "FILE", SHIPPED_WEIGHTS)
+    options.add_path(d, "--bandit-trials", None, "pretraining trial table for the network",
+                     "FILE", SHIPPED_TRIALS)  # fmt: skip
+    options.add_path(d, "--bandit-contexts", None, "its contexts", "FILE", SHIPPED_CONTEXTS)
+    options.add_path(d, "--dataset", None, "trial dataset whose observations give the pixel "
+                     "contexts' pretraining data", "DIR", SHIPPED_DATASET_DIR)  # fmt: skip
     o = p.add_argument_group("output")
-    o.add_argument(
-        "--out",
-        type=Path,
-        default=DEFAULT_OUT,
-        metavar="DIR",
-        help=f"checkpoint, observations, steps.csv, summary.json (default {DEFAULT_OUT})",
-    )
-    o.add_argument("--replay", type=Path, default=None, metavar="DIR",
-                   help="write a Meshcat HTML replay of every trial into DIR")  # fmt: skip
-    o.add_argument("--resume", action="store_true",
-                   help="continue the episode checkpointed in --out")  # fmt: skip
-    o.add_argument("--overwrite", action="store_true",
-                   help="start over even if --out holds an episode")  # fmt: skip
-    o.add_argument("--force", action="store_true",
-                   help="allow an episode of more than 5000 steps (items x attempts)")  # fmt: skip
+    options.add_path(o, "--out", DEFAULT_OUT, "checkpoint, observations, steps.csv, summary.json")
+    options.add_path(o, "--replay", None, "write a Meshcat HTML replay of every trial into DIR")
+    options.add_flag(o, "--resume", "continue the episode checkpointed in --out")
+    options.add_flag(o, "--overwrite", "start over even if --out holds an episode")
+    options.add_flag(o, "--force", "allow an episode of more than 5000 steps (items x attempts)")
     o.add_argument(
         "--max-steps",
         type=int,

@@ -1,78 +1,40 @@
-"""``bitesim paper``: the paper's evaluation side by side with its published numbers."""
+"""``bitesim paper``: reproduce the paper's tables and claims side by side
+(docs/paper_comparison.md).
+
+Run the bandit evaluation on the real robot's success table (synthetic linear contexts) and
+on the shipped simulated dataset, score it under every reading of what the paper leaves
+open, check the paper's claims and write docs/paper_comparison.md with CSV tables and Pareto
+plots.
+"""
 
 from __future__ import annotations
 
 import argparse
 import os
-from pathlib import Path
 
+from learning.cli import options
 from manipulation.errors import BitesimError
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "paper",
-        help="reproduce the paper's tables and claims side by side (docs/paper_comparison.md)",
-        description="Run the bandit evaluation on the real robot's success table (synthetic "
-        "linear contexts) and on the shipped simulated dataset, score it under every reading "
-        "of what the paper leaves open, check the paper's claims and write "
-        "docs/paper_comparison.md with CSV tables and Pareto plots.",
-    )
-    p.add_argument(
-        "--doc",
-        type=Path,
-        default=Path("docs/paper_comparison.md"),
-        metavar="FILE",
-        help="the Markdown report (default docs/paper_comparison.md)",
-    )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=Path("docs/paper"),
-        metavar="DIR",
-        help="CSV tables and PNG plots (default docs/paper)",
-    )
-    p.add_argument(
-        "--original",
-        type=Path,
-        help="also the original public format (.npy/.csv rows [features, action, loss, "
-        "food, scene])",
-    )
-    p.add_argument("--no-shipped", action="store_true", help="skip the shipped simulated dataset")
-    p.add_argument(
-        "--real-dim",
-        type=int,
-        default=2048,
-        metavar="D",
-        help="context dimension of the real table's synthetic contexts (2048)",
-    )
-    p.add_argument(
-        "--real-seeds",
-        type=int,
-        default=5,
-        metavar="N",
-        help="seeds of the real table: new synthetic contexts and master seed each "
-        "(default 5); the claims are counted over them",
-    )
-    p.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="parallel worker processes (default: all cores)",
-    )
-    p.add_argument("--quick", action="store_true", help="a small grid for smoke runs")
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    options.add_path(p, "--doc", "docs/paper_comparison.md", "the Markdown report", "FILE")
+    options.add_path(p, "--out", "docs/paper", "CSV tables and PNG plots")
+    options.add_path(p, "--original", None, "also the original public format (.npy/.csv rows "
+                     "[features, action, loss, food, scene])", "FILE")  # fmt: skip
+    options.add_flag(p, "--no-shipped", "skip the shipped simulated dataset")
+    options.add_count(p, "--real-dim", 2048, "context dimension of the real table's synthetic "
+                      "contexts", "D")  # fmt: skip
+    options.add_count(p, "--real-seeds", 5, "seeds of the real table: new synthetic contexts "
+                      "and master seed each; the claims are counted over them")  # fmt: skip
+    options.add_seed(p)
+    options.add_workers(p)
+    options.add_quick(p)
     p.set_defaults(func=run, output_dirs=("out",), output_files=("doc",))
 
 
 def run(args: argparse.Namespace) -> int:
     from learning import experiment, paper, paper_report
 
-    if args.workers < 1:
-        raise BitesimError(f"--workers must be >= 1, got {args.workers}")
-    for flag, value in (("--real-dim", args.real_dim), ("--real-seeds", args.real_seeds)):
-        if value < 1:
-            raise BitesimError(f"{flag} must be >= 1, got {value}")
     if args.original is not None and not args.original.is_file():
         raise BitesimError(f"--original: no such file: {args.original}")
     grid = experiment.ExperimentConfig(master_seed=args.seed)
@@ -80,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
         grid = grid.quick()
     config = paper.PaperConfig(
         experiment=grid,
-        workers=args.workers,
+        workers=args.workers or os.cpu_count() or 1,
         real_dim=args.real_dim,
         real_seeds=args.real_seeds,
         shipped=not args.no_shipped,

@@ -1,43 +1,26 @@
-"""``bitesim plan``: plan one primitive for one trial and report its timing and limits."""
+"""``bitesim plan``: plan one primitive (IK, TOPP-RA, Ruckig) and report it.
+
+Plan one bite-acquisition primitive for a trial (food sampled and placed from the seed; the
+planner sees the food pose with perception noise) and print the phase durations, peak joint
+velocity/acceleration/jerk as a fraction of the limits, the fork tip's deviation from the
+entry line and the planning times.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 
+from learning.cli import options
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "plan",
-        help="plan one primitive (IK, TOPP-RA, Ruckig) and report it",
-        description="Plan one bite-acquisition primitive for a trial (food sampled and placed "
-        "from the seed; the planner sees the food pose with perception noise) and print the "
-        "phase durations, peak joint velocity/acceleration/jerk as a fraction of the limits, "
-        "the fork tip's deviation from the entry line and the planning times.",
-    )
-    p.add_argument("--food", required=True, help="food name (see `bitesim foods`)")
-    p.add_argument("--action", required=True, help="primitive name, e.g. VS-0 or TA-90")
-    p.add_argument("--scene", default="isolated", help="scene name or file (default isolated)")
-    p.add_argument("--seed", type=int, default=0, help="trial seed (default 0)")
-    p.add_argument(
-        "--primitive",
-        default=None,
-        metavar="FILE",
-        help="a primitives YAML file (default: the six canonical ones)",
-    )
-    p.add_argument(
-        "--noise-mm",
-        type=float,
-        default=None,
-        help="perception noise, 1-sigma in the plane, mm (default 2; 0 plans from the truth)",
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument(
-        "--plot",
-        default=None,
-        metavar="FILE.png",
-        help="draw joint position, velocity, acceleration and jerk against time",
-    )
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    options.add_trial(p)
+    options.add_number(p, "--noise-mm", "perception noise, 1-sigma in the plane, mm (default 2; "
+                       "0 plans from the truth)")  # fmt: skip
+    options.add_flag(p, "--json", "print one JSON object")
+    options.add_value(p, "--plot", "FILE.png", "draw joint position, velocity, acceleration and "
+                      "jerk against time")  # fmt: skip
     p.set_defaults(func=run, output_files=("plot",))
 
 
@@ -50,8 +33,6 @@ def plan_report(args) -> tuple[dict, object]:
     from manipulation.scene_spec import load_scene
     from manipulation.trial_setup import build_trial_station, plan_trial
 
-    if args.seed < 0:
-        raise ConfigError("--seed", args.seed, "a non-negative integer")
     spec = load_scene(args.scene)  # validate names before any work
     get_food(args.food)
     get_primitive(args.action, args.primitive)

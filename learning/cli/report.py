@@ -1,44 +1,26 @@
-"""``bitesim report``: success rates of a dataset, best actions, split, calibration."""
+"""``bitesim report``: success-rate report of a trial dataset, compared with the real robot.
+
+Success rate per food x action (pooled and per scene, with counts and Wilson 95% intervals),
+the best action per food, the D_p/D_v split, failure reasons, and the comparison with the
+real-robot success rates (Spearman, MAE, best pitch, the calibration targets). Writes CSV,
+Markdown and heatmaps.
+"""
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
+from learning.cli import options
 from manipulation.errors import BitesimError
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "report",
-        help="success-rate report of a trial dataset, compared with the real robot",
-        description="Success rate per food x action (pooled and per scene, with counts and "
-        "Wilson 95% intervals), the best action per food, the D_p/D_v split, failure "
-        "reasons, and the comparison with the real-robot success rates (Spearman, MAE, best "
-        "pitch, the calibration targets). Writes CSV, Markdown and heatmaps.",
-    )
-    p.add_argument(
-        "--dataset",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="dataset directory (default: the shipped data/dataset of the repository)",
-    )
-    p.add_argument(
-        "--out",
-        type=Path,
-        default=Path("out/report"),
-        metavar="DIR",
-        help="output directory (default out/report)",
-    )
-    p.add_argument(
-        "--json", type=Path, default=None, metavar="FILE", help="write {food: {action: rate}}"
-    )
-    p.add_argument(
-        "--no-verify",
-        action="store_true",
-        help="skip the check of the row count and image shards against the manifest",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    options.add_path(p, "--dataset", None, "dataset directory (default: the shipped "
+                     "data/dataset of the repository)")  # fmt: skip
+    options.add_path(p, "--out", "out/report", "output directory")
+    options.add_path(p, "--json", None, "write {food: {action: rate}}", "FILE")
+    options.add_flag(p, "--no-verify", "skip the check of the row count and image shards "
+                     "against the manifest")  # fmt: skip
     p.set_defaults(func=run, output_dirs=("out",), output_files=("json",))
 
 

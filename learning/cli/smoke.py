@@ -1,31 +1,27 @@
-"""``bitesim smoke``: build scenes, let food settle with the arm holding pose, report."""
+"""``bitesim smoke``: scene smoke run: build, settle, report.
+
+Build each scene with each food, simulate the food resting on the plate while the arm holds
+its ready pose, and report settling, contact and timing.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 
+from learning.cli import options
+
 DEFAULT_FOODS = ("carrot", "grape", "lettuce")
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "smoke",
-        help="scene smoke run: build, settle, report",
-        description="Build each scene with each food, simulate the food resting on the plate "
-        "while the arm holds its ready pose, and report settling, contact and timing.",
-    )
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenes", nargs="+", default=None, help="scene names (default: all)")
     p.add_argument("--foods", nargs="+", default=list(DEFAULT_FOODS), help="food names")
-    p.add_argument("--seed", type=int, default=0, help="trial seed (default 0)")
+    options.add_seed(p, "trial seed")
     p.add_argument("--duration", type=float, default=1.5, help="simulated seconds (default 1.5)")
-    p.add_argument(
-        "--images",
-        default=None,
-        metavar="DIR",
-        help="also render the wrist camera's RGB-D view of each scene into DIR",
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object per run")
+    options.add_value(p, "--images", "DIR", "also render the wrist camera's RGB-D view of each "
+                      "scene into DIR")  # fmt: skip
+    options.add_flag(p, "--json", "print one JSON object per run")
     p.set_defaults(func=run, output_dirs=("images",))
 
 
@@ -43,8 +39,6 @@ def run(args: argparse.Namespace) -> int:
     args.foods = check_names("--foods", args.foods, food_names(), "food")
     for name in args.foods:
         get_food(name)
-    if args.seed < 0:
-        raise ConfigError("--seed", args.seed, "a non-negative integer")
     if not 0.6 <= args.duration <= 30:
         raise ConfigError("--duration", args.duration, "seconds in [0.6, 30]")
 

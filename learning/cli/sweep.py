@@ -1,24 +1,23 @@
-"""``bitesim sweep``: validate primitives over foods x scenes x seeds (paired on the seeds)."""
+"""``bitesim sweep``: validate primitives over foods and scenes: rates, paired comparison,
+parameter study, report.html.
+
+Run primitives (built-in names and/or primitive files) over foods and scenes on the same
+seeds, in parallel (or on Ray), resuming from the output directory's journal. Writes the
+success rate per primitive, food and scene with Wilson intervals, failure reasons, planning
+failures and costs; with --compare, the paired difference against a baseline; with --vary, a
+parameter study; and report.html with the tables, the plots and Meshcat replays of one
+failure and one success per primitive and food.
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from learning.cli import options
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "sweep",
-        help="validate primitives over foods and scenes: rates, paired comparison, "
-        "parameter study, report.html",
-        description="Run primitives (built-in names and/or primitive files) over foods and "
-        "scenes on the same seeds, in parallel (or on Ray), resuming from the output "
-        "directory's journal. Writes the success rate per primitive, food and scene with "
-        "Wilson intervals, failure reasons, planning failures and costs; with --compare, the "
-        "paired difference against a baseline; with --vary, a parameter study; and "
-        "report.html with the tables, the plots and Meshcat replays of one failure and one "
-        "success per primitive and food.",
-    )
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--action", nargs="+", default=None, help="built-in primitive names")
     p.add_argument(
         "--primitive",
@@ -42,14 +41,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="parameter study of the one primitive given: one or two fields over evenly "
         "spaced values, e.g. pitch_rad=0:0.6:7",
     )
-    p.add_argument("--foods", nargs="+", default=None, help="foods (default: all)")
-    p.add_argument("--scenes", nargs="+", default=None, help="scenes (default: all)")
+    options.add_names(p, "--foods", "foods")
+    options.add_names(p, "--scenes", "scenes")
     p.add_argument("--seeds", type=int, default=3, help="seeds per food and scene (default 3)")
     p.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    p.add_argument("--ray", default=None, metavar="ADDRESS", help="run on this Ray cluster")
-    p.add_argument("--no-replays", action="store_true", help="skip the Meshcat replays")
-    p.add_argument("--force", action="store_true", help="allow more than 20000 trials")
+    options.add_workers(p, what="processes")
+    options.add_value(p, "--ray", "ADDRESS", "run on this Ray cluster")
+    options.add_flag(p, "--no-replays", "skip the Meshcat replays")
+    options.add_flag(p, "--force", "allow more than 20000 trials")
     p.add_argument("--out", default="out/sweep", help="output directory (default out/sweep)")
     p.set_defaults(func=run, output_dirs=("out",))
 
@@ -93,8 +92,6 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--seeds", args.seeds, "an integer in [1, 1000]")
     if not 0 <= args.first_seed < 2**63 - 1000:
         raise ConfigError("--first-seed", args.first_seed, "an integer in [0, 2^63 - 1000)")
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError("--workers", args.workers, "a positive integer")
     vary = tuple(Variation.parse(v) for v in args.vary or ())
     if vary and len(prims) != 1:
         raise ConfigError("--vary", [p.name for p in prims], "exactly one primitive to vary")

@@ -1,36 +1,23 @@
-"""``bitesim trial``: plan and simulate one acquisition, report, plot and replay it."""
+"""``bitesim trial``: simulate one acquisition (forces, timings, replay).
+
+Plan a primitive for one food in one scene and simulate it in Drake; the physics decides
+success. Prints the outcome, forces, depths and wall times.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 
+from learning.cli import options
 
-def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "trial",
-        help="simulate one acquisition (forces, timings, replay)",
-        description="Plan a primitive for one food in one scene and simulate it in Drake; "
-        "the physics decides success. Prints the outcome, forces, depths and wall times.",
-    )
-    p.add_argument("--food", default="carrot", help="food name (default carrot)")
-    p.add_argument("--action", default="VS-90", help="primitive name (default VS-90)")
-    p.add_argument("--scene", default="isolated", help="scene name or file (default isolated)")
-    p.add_argument("--seed", type=int, default=0, help="trial seed (default 0)")
-    p.add_argument("--primitive", default=None, metavar="FILE", help="a primitives YAML file")
-    p.add_argument(
-        "--from-home", action="store_true", help="simulate the approach from the ready pose too"
-    )
-    p.add_argument(
-        "--replay", default=None, metavar="FILE.html", help="write a self-contained Meshcat replay"
-    )
-    p.add_argument(
-        "--plot",
-        default=None,
-        metavar="FILE.png",
-        help="plot tine force, food and tip height against time",
-    )
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    options.add_trial(p, food="carrot", action="VS-90")
+    options.add_flag(p, "--from-home", "simulate the approach from the ready pose too")
+    options.add_value(p, "--replay", "FILE.html", "write a self-contained Meshcat replay")
+    options.add_value(p, "--plot", "FILE.png", "plot tine force, food and tip height against time")
+    options.add_flag(p, "--json", "print one JSON object")
     p.set_defaults(func=run, output_files=("plot", "replay"))
 
 
@@ -44,8 +31,6 @@ def run(args: argparse.Namespace) -> int:
     get_food(args.food)
     load_scene(args.scene)
     get_primitive(args.action, args.primitive)
-    if args.seed < 0:
-        raise ConfigError("--seed", args.seed, "a non-negative integer")
     for option, suffix in (("--replay", ".html"), ("--plot", ".png")):
         value = getattr(args, option[2:])
         if value is not None and not value.endswith(suffix):
