@@ -302,7 +302,7 @@ def simulate_plan(
     """Follow ``plan`` on ``station`` and fill the outcome fields of ``record``."""
     plant = station.plant
     skewer = station.skewer
-    context = station.create_context()
+    context = station.create_context(render=False)  # the observation is rendered before
     pc = plant.GetMyContextFromRoot(context)
     film = station.adhesion
     film_context = film.GetMyContextFromRoot(context) if film is not None else None

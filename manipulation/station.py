@@ -118,9 +118,18 @@ class Station:
         )
         return float(X_WP.translation()[2] + food_surface_height_m(self.scene))
 
-    def create_context(self):
-        """A fresh diagram context at the default state (arm at ready, food at X_WO)."""
+    def create_context(self, render: bool = True):
+        """A fresh diagram context at the default state (arm at ready, food at X_WO).
+
+        ``render=False`` removes the camera's render engine from this context's copy of the
+        geometry (a no-op without a camera): the context cannot render, and SceneGraph no
+        longer moves the engine's geometry at every contact query (+25-35% of a trial's
+        simulation on a camera station). Physics is unchanged.
+        """
         context = self.diagram.CreateDefaultContext()
+        if not render and self.camera is not None:
+            sg_context = self.scene_graph.GetMyMutableContextFromRoot(context)
+            self.scene_graph.RemoveRenderer(sg_context, RENDERER)
         # The food's mass is a context parameter: a reused station (load_food) sets it here.
         pc = self.plant.GetMyMutableContextFromRoot(context)
         self.food_body.SetSpatialInertiaInBodyFrame(pc, self.handles["M_OOo_O"])

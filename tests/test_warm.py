@@ -116,3 +116,18 @@ def test_look_then_act_loads_each_piece_into_one_station(scene, food, action, se
     assert warm.num_kept() == kinds  # no station built for the trial
     assert _same(_comparable(plain), _comparable(on_camera_station))
     warm.clear()
+
+
+def test_a_simulation_context_carries_no_render_engine():
+    """The trial's context drops the camera's renderer (its geometry would be moved at every
+    contact query); a rendering context keeps it. Physics is the same: the shipped-dataset
+    test re-simulates on camera stations and compares every record field."""
+    from manipulation.station import CameraConfig
+
+    spec = load_scene("isolated")
+    food = nominal_food(get_food("apple"))
+    X_PO = sample_food_pose(spec, food, np.random.default_rng(0))
+    station = build_station(spec, food, X_PO, StationOptions(camera=CameraConfig()))
+    sg = station.scene_graph
+    assert sg.RendererCount(sg.GetMyContextFromRoot(station.create_context())) == 1
+    assert sg.RendererCount(sg.GetMyContextFromRoot(station.create_context(render=False))) == 0
