@@ -1,0 +1,140 @@
+"""Do the labels converge in the plant's time step? Paired re-simulation at several steps.
+
+Re-runs the first ``--k`` trials of every selected (food, scene, action) cell of the shipped
+dataset, on the same seeds, once per time step in ``--steps``: the three scene files are
+copied with only ``plant_config.time_step`` changed, and each trial runs on the copy of its
+scene. Prints, per step, the successes and failure reasons, how many labels differ from the
+shipped ones (made at the scenes' own step) and from the finest step's, and the projected
+calibration (as ``bench/resimulate_shipped.py``). A model whose outcome is physics, not
+numerics, changes fewer labels with every halving of the step.
+
+Run from the root of the tree whose code you want to test:
+``.venv/bin/python bench/bench_timestep.py [--steps 0.01 0.005 0.0025 0.00125] [--k 1]
+[--foods apple banana] [--workers 2] [--write FILE.md]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from machine_info import describe, publish
+
+os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
+sys.path.insert(0, os.getcwd())  # the code under test, ahead of the editable install
+
+CALIBRATION_FOODS = (
+    "apple banana cantaloupe carrot cauliflower cherry_tomato grape lettuce spinach strawberry"
+).split()
+TIME_STEP = re.compile(r"^(\s*time_step:\s*)([0-9.eE+-]+)", re.MULTILINE)
+
+
+def scene_copies(root: Path, dt: float) -> dict[str, Path]:
+    """The shipped scene files with ``time_step`` set to ``dt``, written below ``root``."""
+    from manipulation.scene_spec import scene_names, scenes_dir
+
+    out = root / f"dt_{dt:g}"
+    out.mkdir(parents=True, exist_ok=True)
+    files = {}
+    for name in scene_names():
+        text = (scenes_dir() / f"{name}.yaml").read_text()
+        changed, n = TIME_STEP.subn(lambda m: f"{m.group(1)}{dt!r}", text)
+        if n != 1:
+            raise SystemExit(f"{name}.yaml: expected one time_step, found {n}")
+        files[name] = out / f"{name}.yaml"
+        files[name].write_text(changed)
+    return files
+
+
+def _label(job: tuple) -> tuple[str, float, bool, str]:
+    from manipulation.execute import run_trial
+
+    trial_id, dt, scene_file, food, action, seed = job
+    record = run_trial(scene_file, food, action, int(seed))
+    return trial_id, dt, bool(record.success), record.reason
+
+
+def main() -> None:
+    import numpy as np
+    import pandas as pd
+
+    from learning.calibration import compare_to_reference
+    from learning.report import success_table
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=float, nargs="+", default=[0.01, 0.005, 0.0025, 0.00125])
+    ap.add_argument("--foods", nargs="+", default=list(CALIBRATION_FOODS))
+    ap.add_argument("--k", type=int, default=1, help="trials per (food, scene, action) cell")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--dataset", type=Path, default=Path("data/dataset"))
+    ap.add_argument("--out", type=Path, default=None, help="Parquet of every label")
+    ap.add_argument("--write", type=Path, default=None, help="also write the report here")
+    args = ap.parse_args()
+    columns = ["trial_id", "food", "scene", "action", "seed", "trial", "success", "reason"]
+    stored = pd.read_parquet(args.dataset / "trials.parquet", columns=columns)
+    chosen = stored[(stored.trial < args.k) & stored.food.isin(args.foods)].reset_index(drop=True)
+    steps = sorted(set(args.steps), reverse=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        files = {dt: scene_copies(Path(tmp), dt) for dt in steps}
+        jobs = [
+            (r.trial_id, dt, str(files[dt][r.scene]), r.food, r.action, r.seed)
+            for dt in steps
+            for r in chosen.itertuples()
+        ]
+        tic = time.perf_counter()
+        with ProcessPoolExecutor(args.workers) as pool:
+            results = list(pool.map(_label, jobs, chunksize=2))
+        wall = time.perf_counter() - tic
+    labels = {(tid, dt): (ok, reason) for tid, dt, ok, reason in results}
+    for dt in steps:
+        chosen[f"ok_{dt:g}"] = [labels[(t, dt)][0] for t in chosen.trial_id]
+        chosen[f"reason_{dt:g}"] = [labels[(t, dt)][1] for t in chosen.trial_id]
+    if args.out is not None:
+        chosen.to_parquet(args.out)
+    finest = f"ok_{steps[-1]:g}"
+    lines = [
+        f"# Labels against the plant's time step ({len(chosen)} shipped trials per step)",
+        "",
+        f"machine: {describe(('drake',))}; {len(jobs)} trials in {wall:.0f} s on "
+        f"{args.workers} workers; foods: {' '.join(args.foods)}; first {args.k} trial(s) "
+        "of every cell",
+        "",
+        "| time step | successes | differ from shipped | differ from finest | reasons "
+        "| projected pooled Spearman / MAE / cells >= 0.97 |",
+        "|---|---|---|---|---|---|",
+    ]
+    table = success_table(stored)
+    for dt in steps:
+        ok = chosen[f"ok_{dt:g}"]
+        reasons = chosen[f"reason_{dt:g}"].value_counts().to_dict()
+        cells = (
+            chosen.assign(new=ok)
+            .groupby(["food", "action"])
+            .agg(n=("success", "size"), old=("success", "sum"), new=("new", "sum"))
+        )
+        delta = ((cells.new - cells.old) / cells.n).to_dict()
+        projected = table.copy()
+        for i in projected.index[projected.scene == "pooled"]:
+            key = (projected.at[i, "food"], projected.at[i, "action"])
+            if key in delta:
+                rate = projected.at[i, "rate"] + delta[key]
+                projected.at[i, "rate"] = float(np.clip(rate, 0.0, 1.0))
+        cal = compare_to_reference(projected)
+        pooled = cal.pooled
+        reason_text = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items()))
+        lines.append(
+            f"| {dt * 1000:g} ms | {int(ok.sum())} | {int((ok != chosen.success).sum())} "
+            f"| {int((ok != chosen[finest]).sum())} | {reason_text} "
+            f"| {pooled.spearman:.3f} / {pooled.mae:.3f} / {len(cal.saturated_cells)} |"
+        )
+    publish(lines, args.write)
+
+
+if __name__ == "__main__":
+    main()
