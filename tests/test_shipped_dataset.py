@@ -46,6 +46,25 @@ def test_shipped_dataset_matches_the_catalogue(shipped):
     assert shipped.manifest["catalogue_sha256"] == catalogue_hash()
 
 
+# The shipped data was made on an Intel Xeon. On another CPU model the same code and seed
+# give the same labels but floats that differ in their last digits (vectorised kernels
+# take other paths), which contact dynamics can grow to ~0.02 mm by the end of a trial
+# (docs/benchmarks.md, "Across CPU models"). So what is drawn from the seed, and every
+# label and event, must be equal; measured quantities must agree to these tolerances.
+SAMPLED = ("food_params", "X_WO_true", "X_WO_est", "tines_punctured")
+MEASURED = {"peak_force_n": 1e-3, "insert_depth_mm": 0.05, "final_height_mm": 0.05}
+
+
+def _same_events(fresh_events: list[dict], stored_events: list[dict]) -> None:
+    assert [(e["tine"], e["kind"]) for e in fresh_events] == [
+        (e["tine"], e["kind"]) for e in stored_events
+    ]
+    for a, b in zip(fresh_events, stored_events, strict=True):
+        assert a["time_s"] == pytest.approx(b["time_s"], abs=0.0051)  # within a step
+        assert a["depth_m"] == pytest.approx(b["depth_m"], abs=1e-4)
+        assert a["force_n"] == pytest.approx(b["force_n"], rel=1e-3, abs=1e-3)
+
+
 @pytest.mark.parametrize("scene, food, action", SAMPLE)
 def test_shipped_trials_resimulate_to_identical_records(shipped, scene, food, action):
     table = shipped.trials
@@ -57,18 +76,12 @@ def test_shipped_trials_resimulate_to_identical_records(shipped, scene, food, ac
     assert record["success"] == stored["success"] and record["reason"] == stored["reason"]
     fresh = strip_wall_clock(record)
     kept = strip_wall_clock(stored)
-    for key in (
-        "peak_force_n",
-        "insert_depth_mm",
-        "tines_punctured",
-        "final_height_mm",
-        "food_params",
-        "X_WO_true",
-        "X_WO_est",
-        "events",
-    ):
+    for key in SAMPLED:
         stored_value = kept[key].tolist() if isinstance(kept[key], np.ndarray) else kept[key]
         assert fresh[key] == stored_value, key
+    for key, tol in MEASURED.items():
+        assert fresh[key] == pytest.approx(kept[key], rel=1e-3, abs=tol), key
+    _same_events(fresh["events"], kept["events"])
     rgb, depth = shipped.observations([int(np.flatnonzero(table.trial_id == row.trial_id)[0])])
     # The observation renders identically (depth to the stored 0.1 mm resolution).
     assert np.array_equal(rgb[0], again.rgb)
