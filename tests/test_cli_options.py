@@ -57,11 +57,18 @@ def test_integer_option_takes_its_bound_and_refuses_below_it(command, option, pa
 
 
 def test_a_bad_count_stops_the_cli_with_one_line_naming_option_and_value(capsys):
-    with pytest.raises(SystemExit) as stop:
-        main(["paper", "--workers", "0"])
-    assert stop.value.code == 2
-    err = capsys.readouterr().err.strip().splitlines()[-1]
-    assert err == "bitesim paper: error: argument --workers: got '0'; valid: an integer >= 1"
+    assert main(["paper", "--workers", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err == "bitesim paper: error: argument --workers: got '0'; valid: an integer >= 1\n"
+
+
+@pytest.mark.parametrize(
+    "argv", [[], ["nonsense"], ["trial", "--bogus"], ["plan"], ["trial", "--seed", "x"]]
+)
+def test_every_usage_error_is_one_line_and_code_2(argv, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and ": error: " in err and "usage" not in err, err
 
 
 def test_integer_bounds():

@@ -34,6 +34,19 @@ SUBCOMMANDS = [
 ]
 
 
+class UsageError(Exception):
+    """A command line argparse cannot parse (an unknown option, a bad value, a missing
+    argument); ``main`` reports it as one line, like every user error."""
+
+
+class CommandParser(argparse.ArgumentParser):
+    """argparse's parser, raising :class:`UsageError` where argparse would print its usage and
+    exit (subcommand parsers are made of the same class)."""
+
+    def error(self, message: str):
+        raise UsageError(f"{self.prog}: error: {message}")
+
+
 def command_help(name: str, docstring: str) -> tuple[str, str]:
     """(help, description) of subcommand ``name`` from its module's docstring."""
     summary, _, rest = docstring.strip().partition("\n\n")
@@ -47,7 +60,7 @@ def command_help(name: str, docstring: str) -> tuple[str, str]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every subcommand registered."""
-    parser = argparse.ArgumentParser(
+    parser = CommandParser(
         prog="bitesim",
         description="Simulated robot-assisted bite acquisition with human-in-the-loop bandits.",
     )
@@ -73,9 +86,14 @@ def check_output_paths(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run ``bitesim``; user errors print one line to stderr and return 2."""
+    """Run ``bitesim``; user errors (a command line that does not parse included) print one
+    line to stderr and return 2."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as err:
+        print(err, file=sys.stderr)
+        return 2
     try:
         check_output_paths(args)
         return int(args.func(args) or 0)
