@@ -25,13 +25,11 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from machine_info import describe, publish
+from resimulate_shipped import CALIBRATION_FOODS, projected_calibration
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 sys.path.insert(0, os.getcwd())  # the code under test, ahead of the editable install
 
-CALIBRATION_FOODS = (
-    "apple banana cantaloupe carrot cauliflower cherry_tomato grape lettuce spinach strawberry"
-).split()
 TIME_STEP = re.compile(r"^(\s*time_step:\s*)([0-9.eE+-]+)", re.MULTILINE)
 
 
@@ -61,11 +59,7 @@ def _label(job: tuple) -> tuple[str, float, bool, str]:
 
 
 def main() -> None:
-    import numpy as np
     import pandas as pd
-
-    from learning.calibration import compare_to_reference
-    from learning.report import success_table
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=float, nargs="+", default=[0.01, 0.005, 0.0025, 0.00125])
@@ -109,23 +103,10 @@ def main() -> None:
         "| projected pooled Spearman / MAE / cells >= 0.97 |",
         "|---|---|---|---|---|---|",
     ]
-    table = success_table(stored)
     for dt in steps:
         ok = chosen[f"ok_{dt:g}"]
         reasons = chosen[f"reason_{dt:g}"].value_counts().to_dict()
-        cells = (
-            chosen.assign(new=ok)
-            .groupby(["food", "action"])
-            .agg(n=("success", "size"), old=("success", "sum"), new=("new", "sum"))
-        )
-        delta = ((cells.new - cells.old) / cells.n).to_dict()
-        projected = table.copy()
-        for i in projected.index[projected.scene == "pooled"]:
-            key = (projected.at[i, "food"], projected.at[i, "action"])
-            if key in delta:
-                rate = projected.at[i, "rate"] + delta[key]
-                projected.at[i, "rate"] = float(np.clip(rate, 0.0, 1.0))
-        cal = compare_to_reference(projected)
+        cal = projected_calibration(stored, chosen, ok)
         pooled = cal.pooled
         reason_text = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items()))
         lines.append(

@@ -30,6 +30,28 @@ CALIBRATION_FOODS = (
 ).split()
 
 
+def projected_calibration(stored, chosen, new_success):
+    """The calibration if each pooled cell's stored rate moved by the mean label change of its
+    re-simulated trials (``chosen``: rows of ``stored``; ``new_success``: their new labels)."""
+    import numpy as np
+
+    from learning.calibration import compare_to_reference
+    from learning.report import success_table
+
+    cells = (
+        chosen.assign(new=list(new_success))
+        .groupby(["food", "action"])
+        .agg(n=("success", "size"), old=("success", "sum"), new=("new", "sum"))
+    )
+    delta = ((cells.new - cells.old) / cells.n).to_dict()
+    table = success_table(stored)
+    for i in table.index[table.scene == "pooled"]:
+        key = (table.at[i, "food"], table.at[i, "action"])
+        if key in delta:
+            table.at[i, "rate"] = float(np.clip(table.at[i, "rate"] + delta[key], 0.0, 1.0))
+    return compare_to_reference(table)
+
+
 def _label(job: tuple) -> tuple[str, bool, str]:
     from manipulation.execute import run_trial
 
@@ -39,11 +61,7 @@ def _label(job: tuple) -> tuple[str, bool, str]:
 
 
 def main() -> None:
-    import numpy as np
     import pandas as pd
-
-    from learning.calibration import compare_to_reference
-    from learning.report import success_table
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--foods", nargs="+", default=list(CALIBRATION_FOODS))
@@ -76,14 +94,8 @@ def main() -> None:
     changed = int((chosen.success != chosen.new_success).sum())
     print(cells[cells.delta != 0].to_string() if changed else "no label changed")
     print(f"changed labels: {changed} of {len(chosen)}\n")
-    table = success_table(stored)
-    delta = cells["delta"].to_dict()
-    for i in table.index[table.scene == "pooled"]:
-        key = (table.at[i, "food"], table.at[i, "action"])
-        if key in delta:
-            table.at[i, "rate"] = float(np.clip(table.at[i, "rate"] + delta[key], 0.0, 1.0))
     print("projected (pooled cells only; per-scene cells are the stored ones):")
-    print("\n".join(compare_to_reference(table).summary_lines()))
+    print("\n".join(projected_calibration(stored, chosen, chosen.new_success).summary_lines()))
 
 
 if __name__ == "__main__":
