@@ -16,6 +16,9 @@
 #            0.2-0.35 kg/m^2, puncture forces 0.5-3 N with 1-2 mm probes (e.g. Onoda et al.
 #            2011, New Phytol. 191:480; Toole et al. 2000 on lettuce tissue).
 #   [DENS]   USDA/FAO density tables of fresh produce (whole pieces, water ~ 1000 kg/m^3).
+#   [TT]     docs/tissue_sources_tear_shear.md: the tear strengths' derivation and its sources
+#            (compressive failure stress, fracture toughness, skin tension; e.g. [LD90] Lang &
+#            Duering 1990 on grape skin, [DU19] Du et al. 2019 on kiwifruit).
 #
 # Modelling conventions (docs/physics.md has the equations):
 # - shape: ellipsoid (size: a, b, c semi-axes), box (size: x, y, z full edges), cylinder
@@ -44,8 +47,12 @@
 #   Taken as ~2% of the Young's modulus, the order of the adhesion/friction stress that
 #   pull-out tests of probes from fruit flesh report (soft flesh 0.2-1 kPa, firm 5-40 kPa).
 # - tear_strength_pa: the lateral bearing stress the tissue beside a tine sustains before
-#   it cuts through (lateral force per tine = sigma * tine width * depth); about half the
-#   puncture strength, since cutting sideways needs no new surface at the tip.
+#   it cuts through (lateral force per tine = sigma * tine width * depth). Derived, not a
+#   convention: a flat tine of width w (2.5 mm) pushed sideways crushes the tissue ahead of
+#   it and opens one crack, so sigma_t = sigma_c + G_c / w (sigma_c the compressive failure
+#   stress, G_c the fracture toughness), plus T_skin / depth where a skin must tear too [TT].
+#   Where no sigma_c is measured it is the Magness-Taylor pressure / 1.6 (apple's measured
+#   ratio), which reuses [MT]; the comment on each food says which.
 # - wet_fraction: the share of a face resting on the plate that a juice film wets (the
 #   film pulls with 2 gamma / h = 1.44 kPa over the faces within its reach of the support:
 #   docs/physics.md, "Juice film"). Cut, juicy flesh 0.7-1.0; intact waxy skin 0 (water beads up on it:
@@ -63,8 +70,12 @@
 #   leaf slabs and porous florets are lossier still, and light enough that Drake's SAP at
 #   5 ms let them rock, creep or diverge below 1.0 s (leaves, at the rim) and 0.5 s
 #   (florets) (measured:
-#   docs/benchmarks.md). The value also sets how much the contact stiffens with speed
-#   (tau * v: 1 mm per 1 cm/s at 0.1 s), which the puncture model accounts for.
+#   docs/benchmarks.md). Drake adds the two geometries' values for a pair, and gives a
+#   geometry that declares none 0.1 s: the fork, plate and table declare none, so the food
+#   meets them with this value + 0.1 s. The value also sets how much the contact stiffens
+#   with speed (tau * v: 2 mm per 1 cm/s for a wet food on a tine): at the entry's
+#   ~0.12 m/s this viscous term, not the indentation, carries ~99% of a tine's force on the
+#   step it first touches a melon cube (docs/benchmarks.md, "The tine's first touch").
 # - color_rgba: for the camera (a representative flesh/skin colour).
 
 schema_version: 1
@@ -80,7 +91,7 @@ foods:
     friction: [0.35, 0.45]          # moist, slightly sticky pulp on steel [MOH]
     puncture_strength_pa: [1.0e5, 1.6e5]      # ripe banana 5-8 N on an 8 mm MT tip [MT]
     shear_strength_pa: [400, 800]   # very soft pulp: ~0.5% of E, pulls off a fork easily
-    tear_strength_pa: [5.0e4, 8.0e4]          # half the puncture strength (convention)
+    tear_strength_pa: [5.0e4, 1.0e5]          # sigma_c 62-100 kPa (MT 5-8 N / 50 mm^2 / 1.6) + G_c/w 8-24 kPa (G_c 20-60 J/m^2, assumed) [TT]
     wet_fraction: [0.7, 1.0]                  # both faces of the slice are cut, juicy pulp
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -95,7 +106,7 @@ foods:
     friction: [0.30, 0.40]          # wet cut surface
     puncture_strength_pa: [2.0e5, 3.5e5]      # 10-18 N on an 8 mm MT tip [MT]
     shear_strength_pa: [4000, 9000]           # ~1% of E
-    tear_strength_pa: [1.0e5, 1.8e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [1.2e5, 2.5e5]          # sigma_c 125-225 kPa (MT 10-18 N / 1.6; cantaloupe as analogue) + G_c/w 8-24 kPa [TT]
     wet_fraction: [0.7, 1.0]                  # cut melon flesh, dripping juice
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -110,7 +121,7 @@ foods:
     friction: [0.15, 0.25]          # waxy bloom on the skin: slippery
     puncture_strength_pa: [8.0e5, 1.4e6]      # skin break 2-4 N with a 2 mm probe (3.1 mm^2)
     shear_strength_pa: [3000, 6000]           # turgid flesh grips the tine
-    tear_strength_pa: [3.0e5, 5.0e5]          # the skin resists cutting sideways
+    tear_strength_pa: [5.0e4, 2.0e5]          # flesh 30-100 kPa + G_c/w 8-24 kPa + skin T/d 11-84 kPa (T 110-420 N/m [LD90], d 5-10 mm) [TT]
     wet_fraction: 0.0                         # intact waxy skin: water beads up on it, no film
     dissipation_s: 2.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -125,7 +136,7 @@ foods:
     friction: [0.40, 0.55]          # wet leaf on ceramic, clings
     puncture_strength_pa: [3.0e5, 5.0e5]      # 1-1.5 N with a 2 mm probe [LEAF]
     shear_strength_pa: [300, 600]   # a single lamina holds a tine over only ~0.3 mm
-    tear_strength_pa: [4.0e4, 8.0e4]          # leaves tear easily sideways [LEAF]
+    tear_strength_pa: [4.0e4, 8.0e4]          # lamina: n Ws / (w t), Ws >= 0.033 J/m (herb leaves), t 0.30-0.45 mm: 2.9e4-8.8e4 [TT]
     wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
     lamina_thickness_m: [0.00030, 0.00045]     # flat, tender blade 0.3-0.45 mm [LEAF]; pierced only where its support yields
     dissipation_s: 5.0
@@ -142,7 +153,7 @@ foods:
     friction: [0.40, 0.50]          # rough curd
     puncture_strength_pa: [4.0e5, 7.0e5]      # curd crumbles before the stem: ~1 N per tine
     shear_strength_pa: [8000, 15000]          # fibrous stem holds well
-    tear_strength_pa: [2.0e5, 3.5e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [2.0e5, 3.5e5]          # as broccoli (same species and floret build) [TT]
     wet_fraction: 0.0                         # dry floret, rests on a few bumps
     dissipation_s: 2.0
     relaxation_time_s: 0.5                    # porous floret: lossy as a leaf slab
@@ -157,7 +168,7 @@ foods:
     friction: [0.40, 0.50]          # seeded, matt surface
     puncture_strength_pa: [1.2e5, 2.2e5]      # 6-11 N on an 8 mm MT tip [MT]
     shear_strength_pa: [3000, 6000]           # ~1.5% of E
-    tear_strength_pa: [6.0e4, 1.1e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [8.0e4, 1.5e5]          # sigma_c 75-138 kPa (MT 6-11 N / 1.6) + G_c/w 8-24 kPa [TT]
     wet_fraction: 0.0                         # intact skin, held off the plate by its seeds
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -173,7 +184,7 @@ foods:
     friction: [0.45, 0.55]          # bumpy florets
     puncture_strength_pa: [4.0e5, 7.0e5]      # stem tissue, ~1-2 N per tine
     shear_strength_pa: [8000, 15000]          # fibrous stem
-    tear_strength_pa: [2.0e5, 3.5e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [2.0e5, 3.5e5]          # crumbly curd and stem; an apple-like stem sigma_c 0.30-0.45 MPa gives 3.2e5-6.1e5 [TT]: kept below it for the curd
     wet_fraction: 0.0                         # dry floret, rests on a few bumps
     dissipation_s: 2.0
     relaxation_time_s: 0.5                    # porous floret: lossy as a leaf slab
@@ -188,7 +199,7 @@ foods:
     friction: [0.20, 0.30]          # juicy cut face: slippery
     puncture_strength_pa: [1.0e5, 2.0e5]      # ripe kiwi 5-10 N on an 8 mm MT tip [MT]
     shear_strength_pa: [1500, 3500]           # ~1-2% of E (convention above)
-    tear_strength_pa: [5.0e4, 1.0e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [3.0e4, 1.2e5]          # bio-yield 24 kPa ripe [DU19] to MT 5-10 N / 1.6 = 62-125 kPa, + G_c/w 8-24 kPa [TT]
     wet_fraction: [0.7, 1.0]                  # both faces of the slice are cut, juicy flesh
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -203,7 +214,7 @@ foods:
     friction: [0.15, 0.25]          # smooth glossy skin: slippery
     puncture_strength_pa: [1.0e6, 1.6e6]      # skin rupture 3-5 N with a 2 mm probe
     shear_strength_pa: [1500, 3000]           # watery locules grip weakly
-    tear_strength_pa: [2.5e5, 4.0e5]          # tough skin
+    tear_strength_pa: [1.0e5, 3.0e5]          # pericarp 30-100 kPa + G_c/w (knife toughness 130-400 J/m^2) + skin T/d (grape's [LD90] as analogue) [TT]
     wet_fraction: 0.0                         # intact waxy skin: water beads up on it, no film
     dissipation_s: 2.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -218,7 +229,7 @@ foods:
     friction: [0.30, 0.40]          # waxy cuticle
     puncture_strength_pa: [5.0e5, 8.0e5]      # 1.5-2.5 N with a 2 mm probe [LEAF]
     shear_strength_pa: [500, 900]             # ~1-2% of E (convention above)
-    tear_strength_pa: [8.0e4, 1.4e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [8.0e4, 1.4e5]          # lamina: n Ws / (w t) at Ws 0.05-0.1 J/m (tougher than lettuce), t 0.40-0.60 mm [TT]
     wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
     lamina_thickness_m: [0.00040, 0.00060]     # thick, waxy, curly blade 0.4-0.6 mm [LEAF]; pierced only where its support yields
     dissipation_s: 5.0
@@ -234,7 +245,7 @@ foods:
     friction: [0.40, 0.55]          # wet leaf
     puncture_strength_pa: [2.5e5, 4.0e5]      # 0.8-1.2 N with a 2 mm probe [LEAF]
     shear_strength_pa: [300, 600]             # ~1-2% of E (convention above)
-    tear_strength_pa: [4.0e4, 7.0e4]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [4.0e4, 7.0e4]          # lamina: n Ws / (w t), Ws >= 0.033 J/m, t 0.25-0.40 mm: 3.3e4-1.1e5 [TT]
     wet_fraction: 0.0                         # a lamina peels off as it is lifted: no pull-off film (docs/physics.md)
     lamina_thickness_m: [0.00025, 0.00040]     # thin blade between the ribs 0.25-0.4 mm [LEAF]; pierced only where its support yields
     dissipation_s: 5.0
@@ -250,7 +261,7 @@ foods:
     friction: [0.30, 0.40]          # smooth, wet
     puncture_strength_pa: [1.4e6, 2.0e6]      # 70-100 N on an 8 mm tip; strings resist
     shear_strength_pa: [20000, 35000]         # fibrous: grips the tines firmly
-    tear_strength_pa: [6.0e5, 9.0e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [6.0e5, 1.2e6]          # sigma_c 0.88-1.25 MPa (puncture / 1.6) + G_c/w 16-160 kPa (G_c 40-400 J/m^2) [TT]
     wet_fraction: [0.1, 0.3]                  # rests on its ribbed, waxy outer face; cut ends wet
     dissipation_s: 1.5
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -265,7 +276,7 @@ foods:
     friction: [0.20, 0.30]          # waxy skin
     puncture_strength_pa: [9.0e5, 1.4e6]      # waxy skin: 3-4 N with a 2 mm probe
     shear_strength_pa: [6000, 12000]          # ~1-2% of E (convention above)
-    tear_strength_pa: [3.5e5, 6.0e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [2.5e5, 4.5e5]          # sigma_c 0.20-0.30 MPa (line-pepper radial strength 0.25 MPa) + G_c/w 16-160 kPa [TT]
     wet_fraction: [0.2, 0.6]                  # waxy skin or moist inner wall down, either way up
     dissipation_s: 1.5
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -280,7 +291,7 @@ foods:
     friction: [0.30, 0.40]          # smooth, wet cut faces
     puncture_strength_pa: [2.0e6, 3.0e6]      # 100-150 N on an 8 mm MT tip [MT]
     shear_strength_pa: [25000, 40000]         # firm, brittle flesh grips the tines
-    tear_strength_pa: [1.0e6, 1.5e6]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [1.0e6, 1.5e6]          # sigma_c 1.25-1.9 MPa (MT / 1.6) + G_c/w gives 1.3e6-2.1e6 [TT]; no carrot sigma_c measured: kept at the overlap's low side
     wet_fraction: [0.2, 0.5]                  # cut, moist surface; a round stick touches along a line
     dissipation_s: 1.5
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -295,7 +306,7 @@ foods:
     friction: [0.30, 0.40]          # wet cut surface
     puncture_strength_pa: [1.0e5, 2.0e5]      # 5-10 N on an 8 mm MT tip; robot threshold 6 N
     shear_strength_pa: [3000, 7000]           # ~1-2% of E (convention above)
-    tear_strength_pa: [5.0e4, 1.0e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [6.0e4, 1.5e5]          # sigma_c 62-125 kPa (MT 5-10 N / 1.6) + G_c/w 8-24 kPa [TT]
     wet_fraction: [0.7, 1.0]                  # cut melon flesh, dripping juice
     dissipation_s: 3.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
@@ -311,7 +322,7 @@ foods:
     puncture_strength_pa: [1.0e6, 1.5e6]      # 50-75 N on an 11 mm MT tip (95 mm^2) -> ~0.6 MPa;
                                               # the 2 mm-scale tine tip sees ~2x (edge effect)
     shear_strength_pa: [15000, 25000]         # crisp flesh grips firmly
-    tear_strength_pa: [5.0e5, 7.5e5]          # ~half the puncture strength (convention above)
+    tear_strength_pa: [3.4e5, 5.4e5]          # sigma_c 0.32-0.42 MPa (measured) + G_c/w 23-120 kPa (G_c 57-300 J/m^2, measured) [TT]
     wet_fraction: [0.5, 0.9]                  # cut flesh, moist but less juicy than melon
     dissipation_s: 2.0
     relaxation_time_s: 0.1                    # wet produce: little rebound
