@@ -79,6 +79,17 @@ def test_every_number_has_a_comment(name):
         assert len(comment.split()) >= 2, f"{name}.{key} has no source/rationale comment"
 
 
+@pytest.mark.parametrize("name", METHOD_ORDER)
+def test_tear_strength_cites_its_derivation(name):
+    """Each food's tear strength comes from sigma_c + G_c / w (docs/tissue_sources_tear_shear.md,
+    cited as [TT]), not from a convention: its line says so and gives the inputs."""
+    lines = catalogue_path().read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip() == f"{name}:")
+    line = next(line for line in lines[start:] if line.strip().startswith("tear_strength_pa:"))
+    comment = line.partition("#")[2]
+    assert "[TT]" in comment and "convention" not in comment, comment
+
+
 def test_every_cited_source_key_is_defined_in_the_header():
     """A [KEY] cited anywhere in the catalogue is one of the header's "Sources, cited by
     key" (a typo or a dropped source would leave a number without its reference)."""
