@@ -76,11 +76,10 @@ class FirstTouchProbe:
         self.skewer.SkewerModel.tine_forces_on_food = self.original
 
     def record(self, model, plant_context, forces) -> None:
-        t = plant_context.get_time()
         for k, f in enumerate(forces):
-            row = self.rows.get(k)
-            if row is None and np.linalg.norm(f) > model.config.touch_force_n:
-                self.rows[k] = {"t_touch": t, "total_n": float(np.linalg.norm(f)),
+            if k not in self.rows and np.linalg.norm(f) > model.config.touch_force_n:
+                self.rows[k] = {"t_touch": plant_context.get_time(),
+                                "total_n": float(np.linalg.norm(f)),
                                 "elastic_n": self._elastic(model, plant_context, k)}  # fmt: skip
 
     @staticmethod

@@ -39,18 +39,18 @@ def main(root: Path) -> None:
     declare(root / "models/fork/fork.urdf", 0.0)
     declare(root / "models/plate/plate.urdf", SUPPORT_S)
     declare(root / "models/table/table.urdf", SUPPORT_S)
-    foods = root / "models/foods.yaml"
     shift = 0.1 - TISSUE_S  # what each food hands to the support
+    shift_relaxation(root / "models/foods.yaml", -shift)
+    shift_relaxation(root / "scenes/lettuce.yaml", +shift)
 
-    def lower(match: re.Match) -> str:
-        return f"{match.group(1)}{float(match.group(2)) - shift:.3f}"
 
-    def raise_(match: re.Match) -> str:
-        return f"{match.group(1)}{float(match.group(2)) + shift:.3f}"
+def shift_relaxation(path: Path, delta: float) -> None:
+    """Add ``delta`` to every ``relaxation_time_s`` value in the YAML file at ``path``."""
 
-    foods.write_text(re.sub(RELAXATION, lower, foods.read_text()))
-    bed = root / "scenes/lettuce.yaml"
-    bed.write_text(re.sub(RELAXATION, raise_, bed.read_text()))
+    def shifted(match: re.Match) -> str:
+        return f"{match.group(1)}{float(match.group(2)) + delta:.3f}"
+
+    path.write_text(re.sub(RELAXATION, shifted, path.read_text()))
 
 
 if __name__ == "__main__":

@@ -63,9 +63,8 @@ def test_major_axis_matches_method(name):
     assert get_food(name).has_major_axis == (name not in ROTATION_FREE)
 
 
-@pytest.mark.parametrize("name", METHOD_ORDER)
-def test_every_number_has_a_comment(name):
-    """Each food's numeric lines carry a source/rationale comment, or a block comment does."""
+def _food_block(name: str) -> list[str]:
+    """The catalogue's lines of food ``name``, below its ``name:`` line."""
     lines = catalogue_path().read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.strip() == f"{name}:")
     block = []
@@ -73,6 +72,13 @@ def test_every_number_has_a_comment(name):
         if line.strip() and not line.startswith("    "):
             break
         block.append(line)
+    return block
+
+
+@pytest.mark.parametrize("name", METHOD_ORDER)
+def test_every_number_has_a_comment(name):
+    """Each food's numeric lines carry a source/rationale comment, or a block comment does."""
+    block = _food_block(name)
     for key in ("size_m", *RANGE_FIELDS):
         line = next(line for line in block if line.strip().startswith(key + ":"))
         comment = line.partition("#")[2].strip()
@@ -83,9 +89,7 @@ def test_every_number_has_a_comment(name):
 def test_tear_strength_cites_its_derivation(name):
     """Each food's tear strength comes from sigma_c + G_c / w (docs/tissue_sources_tear_shear.md,
     cited as [TT]), not from a convention: its line says so and gives the inputs."""
-    lines = catalogue_path().read_text().splitlines()
-    start = next(i for i, line in enumerate(lines) if line.strip() == f"{name}:")
-    line = next(line for line in lines[start:] if line.strip().startswith("tear_strength_pa:"))
+    line = next(line for line in _food_block(name) if line.strip().startswith("tear_strength_pa:"))
     comment = line.partition("#")[2]
     assert "[TT]" in comment and "convention" not in comment, comment
 
