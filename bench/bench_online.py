@@ -72,6 +72,7 @@ def episode(args, tmp: Path):
     )  # fmt: skip
     t0 = time.monotonic()
     ep.start()
+    ep.prepare()  # as ``bitesim online`` does: every station the episode needs, built first
     t_setup = time.monotonic() - t0
     t0, c0 = time.monotonic(), time.process_time()
     from manipulation import warm
@@ -95,13 +96,14 @@ def rss_mb() -> float:
 
 
 def memory_lines(rss: list[float], kept: list[int]) -> list[str]:
-    """RSS after setup, after the first 10 steps, at the end; growth after the warm-up
-    (the first 10 steps build the kept stations and load torch's kernels)."""
+    """RSS after setup (the episode's stations are built then), after the first 10 steps
+    (torch's kernels loaded), at the end; the growth over the episode and after step 10."""
     n = len(rss) - 1
     warm = rss[min(10, n)]
     lines = [f"RSS: {rss[0]:.0f} MB after setup, {warm:.0f} MB after step {min(10, n)}, "
-             f"{rss[-1]:.0f} MB after step {n}; growth after step 10: "
-             f"**{rss[-1] - warm:+.0f} MB** ({(rss[-1] - warm) / max(n - 10, 1):+.3f} MB/step); "
+             f"{rss[-1]:.0f} MB after step {n}; growth over the {n} steps: "
+             f"**{rss[-1] - rss[0]:+.0f} MB**; after step 10: {rss[-1] - warm:+.0f} MB "
+             f"({(rss[-1] - warm) / max(n - 10, 1):+.3f} MB/step); "
              f"peak {max(rss):.0f} MB."]  # fmt: skip
     marks = sorted({min(k, n) for k in (0, 10, 50, 100, 200, 300, 400, n)})
     lines.append("\n| after step | " + " | ".join(str(k) for k in marks) + " |")

@@ -14,13 +14,21 @@ Every food-support pair keeps the sum the settling study chose (0.2 / 0.6 / 1.1 
 plate, 0.6 / 1.0 / 1.5 s on the bed); only the fork's pairs change (a wet food's from
 0.2 s to 2 ms). Then run ``bench/resimulate_shipped.py`` from ROOT.
 
+``--convergent-entry`` also applies ``bench/probes/convergent_entry.patch`` to ROOT's
+``manipulation/tines.py``: a tine's entry point is where its axis enters the food's hull
+(not the tip's position on the step its contact first registered), and it pierces only once
+its tip's centre is through (depth > 0). Together they make the labels converge in the time
+step (docs/benchmarks.md, "Dissipation and the entry on the surface, together").
+
 Run: ``git worktree add /tmp/wt HEAD && .venv/bin/python bench/probe_tissue_relaxation.py
-/tmp/wt``.
+/tmp/wt [--convergent-entry]``.
 """
 
 from __future__ import annotations
 
+import argparse
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -53,7 +61,22 @@ def shift_relaxation(path: Path, delta: float) -> None:
     path.write_text(re.sub(RELAXATION, shifted, path.read_text()))
 
 
+PATCH = Path(__file__).resolve().parent / "probes" / "convergent_entry.patch"
+
+
+def apply_convergent_entry(root: Path) -> None:
+    """Apply the entry-on-the-surface patch to the tree at ``root`` (fails loudly if the
+    patch no longer applies to its ``manipulation/tines.py``)."""
+    subprocess.run(["git", "-C", str(root), "apply", str(PATCH)], check=True)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) != 2:
-        sys.exit("usage: probe_tissue_relaxation.py ROOT (a git worktree of this repository)")
-    main(Path(sys.argv[1]))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("root", type=Path, help="a git worktree of this repository (rewritten)")
+    ap.add_argument("--convergent-entry", action="store_true", help="also apply " + PATCH.name)
+    args = ap.parse_args()
+    if not (args.root / ".git").exists():
+        sys.exit(f"{args.root}: not a git worktree of this repository")
+    main(args.root)
+    if args.convergent_entry:
+        apply_convergent_entry(args.root)

@@ -155,7 +155,10 @@ class OnlineEpisode:
             for food in config.foods:
                 table.row(food)  # every food must be in the table (clear error early)
         self.steps: list[StepRecord] = []
-        self.contexts = np.empty((0, context.dim))
+        # Every step's scaled context, in rows allocated once for the whole episode (a
+        # stack grown step by step reallocated it each step and fragmented the heap).
+        self._context_rows = np.empty((config.n_steps, context.dim))
+        self._n_contexts = 0
         self.policy = None
         self.workload = Workload(config.workload)
 
@@ -203,9 +206,15 @@ class OnlineEpisode:
             )
             self.workload.v = float(meta["workload_v"])
             self.steps = [StepRecord.from_dict(d) for d in meta["steps"]]
-            self.contexts = arrays["contexts"]
-            if len(self.steps) != int(meta["t"]) or self.contexts.shape[0] != len(self.steps):
+            stored = arrays["contexts"]
+            if (
+                len(self.steps) != int(meta["t"])
+                or stored.shape != (len(self.steps), self.context.dim)
+                or len(self.steps) > self.config.n_steps
+            ):
                 raise BitesimError(f"{self.checkpoint_path}: inconsistent checkpoint")
+            self._context_rows[: len(stored)] = stored
+            self._n_contexts = len(stored)
             return
         if self.checkpoint_path.exists():
             raise BitesimError(
@@ -229,6 +238,23 @@ class OnlineEpisode:
         arrays["meta"] = np.array(json.dumps(meta))
         self.out.mkdir(parents=True, exist_ok=True)
         atomic_savez(self.checkpoint_path, arrays)
+
+    @property
+    def contexts(self) -> np.ndarray:
+        """The scaled contexts of the steps done, one row per step."""
+        return self._context_rows[: self._n_contexts]
+
+    def prepare(self, max_steps: int | None = None) -> int:
+        """Build, and render once on, the kept stations the next ``max_steps`` steps
+        (default: the rest of the episode) will render and act on, before the first of them,
+        so that memory stays flat while the episode runs (a station and its render buffers
+        are ~35 MB that Drake keeps). Steps are the same bit for bit with or without it.
+        Returns how many stations were built."""
+        from manipulation.trial_setup import prepare_stations
+
+        todo = self.plan[len(self.steps) :]
+        todo = todo if max_steps is None else todo[:max_steps]
+        return prepare_stations([(p.scene, p.food, p.seed) for p in todo])
 
     @property
     def finished(self) -> bool:
@@ -322,7 +348,8 @@ class OnlineEpisode:
             peak_force_n=record.peak_force_n,
         )
         self.steps.append(entry)
-        self.contexts = np.vstack([self.contexts, x[None]])
+        self._context_rows[self._n_contexts] = x
+        self._n_contexts += 1
         # Wall times are the only entries that differ between runs; the checkpoint gets
         # every stage but its own write.
         entry.wall = {k: round(v, 6) for k, v in times.items()}
@@ -364,6 +391,7 @@ class OnlineEpisode:
                 f"resuming {self.checkpoint_path}: {len(self.steps)}/{self.config.n_steps} "
                 "steps done"
             )
+        self.prepare(max_steps)
         ran = 0
         while not self.finished and (max_steps is None or ran < max_steps):
             entry = self.step()
@@ -375,7 +403,7 @@ class OnlineEpisode:
         finished = self.finished
         summary = summarise(self.steps, self.config, self.table is not None) if finished else {}
         result = OnlineResult(
-            self.config, self.steps, summary, self.policy, self.contexts, finished
+            self.config, self.steps, summary, self.policy, self.contexts.copy(), finished
         )
         if finished:
             result.files = write_outputs(result, self.out)

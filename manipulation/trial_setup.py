@@ -25,7 +25,7 @@ from manipulation.planning import Plan, PlanningConfig, PlanningError, plan_or_f
 from manipulation.primitives import PerceptionNoise, estimate_food_pose, get_primitive
 from manipulation.scene_spec import SceneSpec, load_scene, sample_food_pose
 from manipulation.seeding import stream
-from manipulation.station import Station, StationOptions, build_station
+from manipulation.station import CameraConfig, Station, StationOptions, build_station
 
 
 def check_seed(seed) -> int:
@@ -91,6 +91,28 @@ def observe(station: Station) -> tuple[np.ndarray, np.ndarray]:
     pc = station.plant.GetMyContextFromRoot(context)
     station.plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
     return render_rgbd(station, context)
+
+
+def prepare_stations(trials, camera=None) -> int:
+    """Build now, and render once, the kept camera station of every kind the ``trials``
+    ((scene, food, seed) triples) will need: the stations ``execute.render_observation`` and
+    ``execute.run_trial(..., camera=camera)`` then load each piece into. A loop over the
+    trials then neither builds a station (~15 MB each, which Drake keeps) nor renders on one
+    for the first time (the render engine's buffers: ~20 MB each, ~100 MB for the first).
+    Trials and observations are the same bit for bit whichever piece a station was built
+    with and whatever it rendered before (tests/test_warm.py, tests/test_online.py).
+    Returns how many stations were built."""
+    options = StationOptions(camera=camera or CameraConfig())
+    built = 0
+    first = {}
+    for scene, food, seed in trials:
+        first.setdefault((scene, food), seed)
+    for (scene, food), seed in first.items():
+        setup = setup_trial(scene, food, seed)
+        if not warm.is_kept(setup.scene, setup.piece, options):
+            observe(station_for(setup, options))
+            built += 1
+    return built
 
 
 @dataclass

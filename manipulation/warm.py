@@ -27,13 +27,24 @@ MAX_STATIONS = 12
 _stations: OrderedDict[tuple, Station] = OrderedDict()
 
 
+def kind_of(scene: SceneSpec, food: FoodInstance, options: StationOptions) -> tuple:
+    """The kind of station a trial of ``food`` in ``scene`` needs: trials of one kind share
+    a kept diagram (the scene, the options, and whether the piece carries a juice film)."""
+    return (repr(scene), repr(options), options.adhesion is not None and food.wet_fraction > 0.0)
+
+
+def is_kept(scene: SceneSpec, food: FoodInstance, options: StationOptions) -> bool:
+    """Whether this process already keeps a station of the kind ``food`` in ``scene`` needs."""
+    return kind_of(scene, food, options) in _stations
+
+
 def station_for(
     scene: SceneSpec, food: FoodInstance, X_PO: RigidTransform, options: StationOptions
 ) -> Station:
     """A station for ``food`` at X_PO: a kept one of the same kind with the piece loaded,
     or a new build (kept for the next trial; the least recently used beyond
     :data:`MAX_STATIONS` is dropped)."""
-    key = (repr(scene), repr(options), options.adhesion is not None and food.wet_fraction > 0.0)
+    key = kind_of(scene, food, options)
     station = _stations.pop(key, None)
     if station is None:
         station = build_station(scene, food, X_PO, options)

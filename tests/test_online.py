@@ -28,6 +28,7 @@ from learning.experts import (
 )
 from learning.workload import DELAYED
 from manipulation.errors import BitesimError, ConfigError
+from manipulation.station import CameraConfig, StationOptions
 
 ROOT = Path(__file__).resolve().parents[1]
 RATES = {
@@ -329,3 +330,36 @@ def test_every_registered_policy_runs_an_online_episode(method, tmp_path, table_
     assert result.finished and type(result.policy) is registry.kind_of(method).policy_type
     again = online.load_result(tmp_path)
     assert again.config == config and again.summary == result.summary
+
+
+def test_prepare_builds_every_station_before_the_first_step(tmp_path, table_file, monkeypatch):
+    """``prepare`` builds the kept stations of every step's kind up front (memory stays flat
+    while the episode runs); the steps then build none."""
+    from manipulation import station as station_module
+    from manipulation import trial_setup, warm
+
+    warm.clear()
+    episode = _episode(tmp_path / "ep", load_success_table(table_file))
+    episode.start()
+    kinds = {
+        warm.kind_of(s.scene, s.piece, StationOptions(camera=CameraConfig()))
+        for s in (trial_setup.setup_trial(p.scene, p.food, p.seed) for p in episode.plan)
+    }
+    assert episode.prepare() == warm.num_kept() == len(kinds) >= 1
+    assert episode.prepare() == 0  # nothing left to build
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("a step built a station")
+
+    monkeypatch.setattr(warm, "build_station", no_build)
+    monkeypatch.setattr(station_module, "build_station", no_build)
+    prepared = episode.step()
+    assert prepared.t == 0 and episode.contexts.shape == (1, episode.context.dim)
+    monkeypatch.undo()
+    warm.clear()  # the same step on stations built by the step itself
+    cold = _episode(tmp_path / "cold", load_success_table(table_file))
+    cold.start()
+    assert _strip([cold.step()]) == _strip([prepared])
+    assert np.array_equal(cold.contexts, episode.contexts)
+    png = "observations/step_000.png"
+    assert (tmp_path / "cold" / png).read_bytes() == (tmp_path / "ep" / png).read_bytes()
