@@ -233,7 +233,9 @@ class OnlineEpisode:
             "workload_v": self.workload.v,
             "steps": [s.to_dict() for s in self.steps],
         }
-        arrays = {f"policy/{k}": v for k, v in self.policy.state_dict().items()}
+        # Views, written at once: copying the model's matrices every step fragmented the
+        # heap (+60 MB over 500 steps; docs/benchmarks.md, "The online loop's memory").
+        arrays = {f"policy/{k}": v for k, v in self.policy.state_dict(copy=False).items()}
         arrays["contexts"] = self.contexts
         arrays["meta"] = np.array(json.dumps(meta))
         self.out.mkdir(parents=True, exist_ok=True)

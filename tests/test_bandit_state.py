@@ -95,3 +95,25 @@ def test_load_state_dict_refuses_another_shape_or_class():
         LinUCBQueryGap(QueryGapConfig(w=1.0), N_ACTIONS, DIM).load_state_dict(state)
     with pytest.raises(ValueError):
         LinUCB(LinUCBConfig(lam=0.5), N_ACTIONS, DIM).load_state_dict(state)
+
+
+@pytest.mark.parametrize("dense_after", [1000, 0], ids=["lowrank", "dense"])
+def test_state_dict_without_copies_writes_the_same_checkpoint(dense_after):
+    """``state_dict(copy=False)`` (the online checkpoint's) gives views of the model's own
+    matrices, and the same npz bytes as the copies."""
+    rng = np.random.default_rng(5)
+    policy = make("LinUCB-QG", LinUCBConfig(alpha=0.3, dense_after=dense_after), 11)
+    run(policy, rng.random((STEPS, DIM)), rng.random(STEPS), 0, STEPS, [])
+    copied, views = policy.state_dict(), policy.state_dict(copy=False)
+    assert copied.keys() == views.keys()
+    files = []
+    for state in (copied, views):
+        buf = io.BytesIO()
+        np.savez(buf, **state)
+        files.append(buf.getvalue())
+    assert files[0] == files[1]
+    matrix = "model/arm0/dense" if dense_after == 0 else "model/arm0/M"
+    before = views[matrix].copy()
+    policy.update(rng.random(DIM), 0, 1.0)  # the views follow the model; the copies do not
+    assert not np.array_equal(views[matrix], before)
+    assert np.array_equal(copied[matrix], before)

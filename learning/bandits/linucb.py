@@ -70,11 +70,12 @@ class LinearUCBModel:
         new._last_raw = new._last_features = None
         return new
 
-    def state_dict(self) -> dict[str, np.ndarray]:
-        """Every arm's :meth:`RidgeArm.state_dict`, keys prefixed ``arm{a}/``."""
+    def state_dict(self, copy: bool = True) -> dict[str, np.ndarray]:
+        """Every arm's :meth:`RidgeArm.state_dict`, keys prefixed ``arm{a}/`` (``copy=False``:
+        views, valid until the next update)."""
         state = {"n_actions": np.array(self.n_actions), "dim": np.array(self.dim)}
         for a, arm in enumerate(self.arms):
-            state.update({f"arm{a}/{k}": v for k, v in arm.state_dict().items()})
+            state.update({f"arm{a}/{k}": v for k, v in arm.state_dict(copy).items()})
         return state
 
     def load_state_dict(self, state: dict) -> None:
@@ -128,12 +129,13 @@ class LinUCB(Policy):
     def update(self, x: np.ndarray, action: int, reward: float) -> None:
         self.model.update(x, action, reward)
 
-    def state_dict(self) -> dict[str, np.ndarray]:
+    def state_dict(self, copy: bool = True) -> dict[str, np.ndarray]:
         """The model's arrays (keys ``model/...``), the policy class and the Generator's
-        bit_generator.state (JSON text): all a checkpoint needs to continue bit for bit."""
+        bit_generator.state (JSON text): all a checkpoint needs to continue bit for bit.
+        ``copy=False``: the model's arrays as views, valid until the next update."""
         import json
 
-        state = {f"model/{k}": v for k, v in self.model.state_dict().items()}
+        state = {f"model/{k}": v for k, v in self.model.state_dict(copy).items()}
         state["policy"] = np.array(type(self).__name__)
         state["rng"] = np.array(json.dumps(self.rng.bit_generator.state))
         return state

@@ -189,23 +189,30 @@ class RidgeArm:
         self._cache_x = None
 
     # ----------------------------------------------------------------- checkpoints
-    def state_dict(self) -> dict[str, np.ndarray]:
+    def state_dict(self, copy: bool = True) -> dict[str, np.ndarray]:
         """The arm's exact state as plain numpy arrays (``np.savez`` without pickle):
-        restoring it with :meth:`load_state_dict` continues bit for bit."""
+        restoring it with :meth:`load_state_dict` continues bit for bit. ``copy=False``
+        gives views of the arm's own matrices instead, valid until its next update: for a
+        caller that writes them at once (a checkpoint after every step, which would
+        otherwise allocate and free several MB a step and fragment the heap)."""
+
+        def own(a: np.ndarray, order: str = "C") -> np.ndarray:
+            return a.copy(order=order) if copy else a
+
         state = {
             "dim": np.array(self.dim),
             "lam": np.array(self.lam),
             "dense_after": np.array(self.dense_after),
             "dtype": np.array(np.dtype(self.dtype).name),
-            "theta": self.theta.copy(),
+            "theta": own(self.theta),
             "n_obs": np.array(self.n_obs),
         }
         if self.is_dense:
-            state["dense"] = self._dense.copy(order="F")
+            state["dense"] = own(self._dense, "F")  # Fortran order, as kept
         else:
             k = self.n_obs
-            state["U"] = self._U[:k].copy()
-            state["M"] = self._M[:k, :k].copy()
+            state["U"] = own(self._U[:k])
+            state["M"] = own(self._M[:k, :k])
             state["capacity"] = np.array(self._U.shape[0])
         return state
 
