@@ -25,7 +25,12 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from machine_info import describe, publish
-from resimulate_shipped import CALIBRATION_FOODS, projected_calibration, shipped_trials
+from resimulate_shipped import (
+    CALIBRATION_FOODS,
+    progress,
+    projected_calibration,
+    shipped_trials,
+)
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 sys.path.insert(0, os.getcwd())  # the code under test, ahead of the editable install
@@ -85,7 +90,8 @@ def main() -> None:
         ]
         tic = time.perf_counter()
         with ProcessPoolExecutor(args.workers) as pool:
-            results = list(pool.map(_label, jobs, chunksize=2))
+            done = progress(pool.map(_label, jobs, chunksize=2), len(jobs), "re-simulating")
+            results = list(done)
         wall = time.perf_counter() - tic
     labels = {(tid, dt): (ok, reason) for tid, dt, ok, reason in results}
     for dt in steps:

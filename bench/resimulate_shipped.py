@@ -52,6 +52,14 @@ def projected_calibration(stored, chosen, new_success):
     return compare_to_reference(table)
 
 
+def progress(results, total: int, desc: str):
+    """``results`` (an iterator of finished trials) with a progress bar on stderr: count,
+    rate and ETA."""
+    from tqdm import tqdm
+
+    return tqdm(results, total=total, desc=desc, unit="trial", file=sys.stderr, smoothing=0.1)
+
+
 STORED_COLUMNS = ["trial_id", "food", "scene", "action", "seed", "trial", "success", "reason"]
 
 
@@ -90,7 +98,8 @@ def main() -> None:
     jobs = [(r.trial_id, r.scene, r.food, r.action, r.seed) for r in chosen.itertuples()]
     tic = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
-        again = {tid: (ok, reason) for tid, ok, reason in pool.map(_label, jobs, chunksize=2)}
+        done = progress(pool.map(_label, jobs, chunksize=2), len(jobs), "re-simulating")
+        again = {tid: (ok, reason) for tid, ok, reason in done}
     print(f"{len(jobs)} trials re-simulated in {time.perf_counter() - tic:.0f} s")
     chosen = chosen.assign(
         new_success=[again[t][0] for t in chosen.trial_id],
