@@ -233,8 +233,9 @@ class OnlineEpisode:
             "workload_v": self.workload.v,
             "steps": [s.to_dict() for s in self.steps],
         }
-        # Views, written at once: copying the model's matrices every step fragmented the
-        # heap (+60 MB over 500 steps; docs/benchmarks.md, "The online loop's memory").
+        # Views, written at once: copies would allocate and free several MB every step (the
+        # policy and its checkpoint alone grew 73 MB over 500 steps with copies, 13 MB with
+        # views; docs/benchmarks.md, "The online loop's memory, piece by piece").
         arrays = {f"policy/{k}": v for k, v in self.policy.state_dict(copy=False).items()}
         arrays["contexts"] = self.contexts
         arrays["meta"] = np.array(json.dumps(meta))
@@ -248,10 +249,10 @@ class OnlineEpisode:
 
     def prepare(self, max_steps: int | None = None) -> int:
         """Build, and render once on, the kept stations the next ``max_steps`` steps
-        (default: the rest of the episode) will render and act on, before the first of them,
-        so that memory stays flat while the episode runs (a station and its render buffers
-        are ~35 MB that Drake keeps). Steps are the same bit for bit with or without it.
-        Returns how many stations were built."""
+        (default: the rest of the episode) will render and act on, before the first of them:
+        no step then builds a station or renders on one for the first time (~35 MB each that
+        Drake keeps, taken before the episode instead of during it). Steps are the same bit
+        for bit with or without it. Returns how many stations were built."""
         from manipulation.trial_setup import prepare_stations
 
         todo = self.plan[len(self.steps) :]
