@@ -333,9 +333,8 @@ def test_every_registered_policy_runs_an_online_episode(method, tmp_path, table_
 
 
 def test_prepare_builds_every_station_before_the_first_step(tmp_path, table_file, monkeypatch):
-    """``prepare`` builds the kept stations of every step's kind up front (memory stays flat
-    while the episode runs); the steps then build none."""
-    from manipulation import station as station_module
+    """``prepare`` builds the kept stations of every step's kind up front; the steps then
+    build none, and a prepared step equals the same step on a cold cache."""
     from manipulation import trial_setup, warm
 
     warm.clear()
@@ -351,8 +350,8 @@ def test_prepare_builds_every_station_before_the_first_step(tmp_path, table_file
     def no_build(*args, **kwargs):
         raise AssertionError("a step built a station")
 
-    monkeypatch.setattr(warm, "build_station", no_build)
-    monkeypatch.setattr(station_module, "build_station", no_build)
+    monkeypatch.setattr(warm, "build_station", no_build)  # a kept station's build
+    monkeypatch.setattr(trial_setup, "build_station", no_build)  # a fresh one's
     prepared = episode.step()
     assert prepared.t == 0 and episode.contexts.shape == (1, episode.context.dim)
     monkeypatch.undo()
