@@ -16,6 +16,7 @@ arithmetic of toppra's ``TOPPRA`` class and without its per-stage Python: the sa
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -88,31 +89,35 @@ def _time_optimal_speeds(solver, n_stages: int) -> np.ndarray | None:
     Python around the solver's calls is leaner (no per-stage array checks or logging)."""
     from toppra.constants import MAX_TRIES, SMALL, TINY
 
+    # Plain Python floats and lists in the loops (the same IEEE doubles as numpy's scalars,
+    # so the same floats): numpy's per-element indexing and scalar checks cost as much as the
+    # stage LPs themselves (docs/benchmarks.md, "Planning").
     solver.setup_solver()
-    K = np.zeros((n_stages + 1, 2))  # K[N] = [0, 0]: at rest at the end
+    solve = solver.solve_stagewise_optim
+    nan, isnan = math.nan, math.isnan
+    lower = [0.0] * (n_stages + 1)  # K_i = [lower_i, upper_i]; K_N = [0, 0]: at rest
+    upper = [0.0] * (n_stages + 1)
     g_upper = np.zeros(solver.get_no_vars())
     g_upper[0], g_upper[1] = 1e-9, -1.0
     g_lower = -g_upper
     for i in range(n_stages - 1, -1, -1):
-        x_min, x_max = K[i + 1]
-        x_upper = solver.solve_stagewise_optim(i, None, g_upper, np.nan, np.nan, x_min, x_max)[1]
-        x_lower = solver.solve_stagewise_optim(i, None, g_lower, np.nan, np.nan, x_min, x_max)[1]
-        if np.isnan(x_lower) or np.isnan(x_upper):
+        x_min, x_max = lower[i + 1], upper[i + 1]
+        x_upper = float(solve(i, None, g_upper, nan, nan, x_min, x_max)[1])
+        x_lower = float(solve(i, None, g_lower, nan, nan, x_min, x_max)[1])
+        if isnan(x_lower) or isnan(x_upper):
             return None  # not controllable
-        K[i] = (0.0 if x_lower < 0 else x_lower, x_upper)
-    if SMALL < K[0, 0] or K[0, 1] + SMALL < 0.0:  # x_start = 0 must be controllable
+        lower[i], upper[i] = (0.0 if x_lower < 0 else x_lower), x_upper
+    if SMALL < lower[0] or upper[0] + SMALL < 0.0:  # x_start = 0 must be controllable
         return None
-    deltas = solver.get_deltas()
-    xs = np.zeros(n_stages + 1)
+    deltas = solver.get_deltas().tolist()
+    xs = [0.0] * (n_stages + 1)
     g_forward = np.zeros(solver.get_no_vars())
     g_forward[1] = -1.0
     i, tries = 0, 0
     while i < n_stages:
         g_forward[0] = -2 * deltas[i]
-        u = solver.solve_stagewise_optim(
-            i, None, g_forward, xs[i], xs[i], K[i + 1, 0], K[i + 1, 1]
-        )[0]
-        if np.isnan(u):
+        u = float(solve(i, None, g_forward, xs[i], xs[i], lower[i + 1], upper[i + 1])[0])
+        if isnan(u):
             if tries >= MAX_TRIES:
                 return None
             xs[i] = max(xs[i] - TINY, 0.999 * xs[i])  # toppra's retry: slightly slower
@@ -121,10 +126,10 @@ def _time_optimal_speeds(solver, n_stages: int) -> np.ndarray | None:
         tries = 0
         x_next = xs[i] + 2 * deltas[i] * u
         x_next = max(x_next - TINY, 0.9999 * x_next)
-        xs[i + 1] = min(K[i + 1, 1], max(K[i + 1, 0], x_next))
+        xs[i + 1] = min(upper[i + 1], max(lower[i + 1], x_next))
         i += 1
     solver.close_solver()
-    return np.sqrt(xs)
+    return np.sqrt(np.array(xs))
 
 
 def toppra_reference(path, v_max, a_max, gridpoints: int = 200) -> PathReference:
