@@ -8,7 +8,7 @@ result, :class:`PathReference`, is the exact piecewise-constant-s'' profile TOPP
 computed: s(t), s'(t), s''(t) by closed form on each grid interval. The two passes of
 TOPP-RA run here on toppra's seidel stage solver (:func:`_time_optimal_speeds`), with the
 arithmetic of toppra's ``TOPPRA`` class and without its per-stage Python: the same floats,
-2.3-2.7x faster (docs/benchmarks.md, "Planning").
+~4x faster (docs/benchmarks.md, "Planning").
 
 :func:`drake_toppra_duration` solves the same path and limits with Drake's independent
 ``pydrake.multibody.optimization.Toppra`` (a cross-check, used by the tests).
