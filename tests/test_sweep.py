@@ -12,10 +12,9 @@ import pandas as pd
 from manipulation.execute import REASONS
 from manipulation.foods import food_names
 from manipulation.parallel import TrialSpec, run_trials
+from manipulation.primitives import ACTIONS
 from manipulation.scene_spec import scene_names
 from manipulation.sweep import summarise
-
-ACTIONS = ["VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90"]
 
 
 def pairwise_grid() -> list[TrialSpec]:
@@ -36,7 +35,7 @@ def test_the_grid_covers_every_pair():
         assert len({(getattr(s, a), getattr(s, b)) for s in specs}) == n, (a, b)
 
 
-def test_every_pair_of_the_grid_runs_to_a_labelled_record(tmp_path):
+def test_every_pair_of_the_grid_runs_to_a_labelled_record():
     specs = pairwise_grid()
     records = list(run_trials(specs, workers=2, progress=False))
     assert len(records) == len(specs) == 96
