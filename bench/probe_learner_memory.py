@@ -25,7 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from manipulation.sim_process import SimulationProcess, rss_mb  # noqa: E402
+from manipulation.sim_process import Observation, SimulationProcess, rss_mb  # noqa: E402
 
 OBSERVED = [("isolated", "apple"), ("wall", "banana"), ("lettuce", "carrot"),
             ("isolated", "kiwi"), ("wall", "strawberry"), ("lettuce", "grape")]  # fmt: skip
@@ -44,6 +44,13 @@ class StandInSimulator:
     def observe(self, scene, food, seed):
         rgb, depth = self.observations[seed % len(self.observations)]
         return rgb.copy(), depth.copy()
+
+    def use_context(self, context) -> None:
+        self.context = context
+
+    def observe_context(self, scene, food, seed):
+        rgb, depth = self.observe(scene, food, seed)
+        return Observation(rgb, self.context(rgb, depth, scene), 0.0, 0.0)
 
     def trial(self, scene, food, action, seed):
         return SimpleNamespace(success=bool(self.rng.random() < 0.6), reason="success",

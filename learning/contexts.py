@@ -19,13 +19,13 @@ NaN for no return, and the scene name) and returns a float64 vector of length ``
 
 from __future__ import annotations
 
-import hashlib
 import warnings
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from learning.features.files import file_sha256, read_metadata
 from manipulation.errors import BitesimError, ConfigError
 
 
@@ -99,26 +99,52 @@ class NetworkContext:
 
     ``scene_index`` maps scene names to the network's scene input, as in the trial table the
     network was trained on (its ``scene_index`` column; :func:`scene_index_of`); the default
-    is the order ``manipulation.dataset`` writes (``scene_names()``)."""
+    is the order ``manipulation.dataset`` writes (``scene_names()``).
+
+    The weights load on first use (or :meth:`load`), so a process that only needs the
+    function's ``dim`` and fingerprint (the online loop's learner, whose contexts come from
+    the simulation process) never holds the network or imports torch; a pickled copy carries
+    the file's path, not the network, and loads it where it is used."""
 
     def __init__(
         self, weights: str | Path, threads: int | None = None, scene_index: dict | None = None
     ):
-        from learning.features.extract import load_weights
-
         self.weights = Path(weights)
-        self.model, self.meta = load_weights(self.weights)
-        self.config = self.model.config
-        self.threads = self.config.threads if threads is None else threads
-        self.dim = self.config.dim
-        self.image_size = self.config.image_size
+        self.meta = read_metadata(self.weights)
+        config = self.meta["config"]
+        self.threads = int(config["threads"]) if threads is None else threads
+        self.dim = int(config["dim"])
+        self.image_size = int(config["image_size"])
         self.name = f"network {self.weights} (d={self.dim})"
         if scene_index is None:
             from manipulation.scene_spec import scene_names
 
             scene_index = {s: i for i, s in enumerate(scene_names())}
         self.scene_index = {str(k): int(v) for k, v in scene_index.items()}
-        self._sha = hashlib.sha256(self.weights.read_bytes()).hexdigest()[:16]
+        self._sha = file_sha256(self.weights)[:16]
+        self._model = None
+
+    @property
+    def model(self):
+        """The network (loaded from ``weights`` on first use)."""
+        if self._model is None:
+            from learning.features.extract import load_weights
+
+            self._model, _ = load_weights(self.weights)
+        return self._model
+
+    @property
+    def config(self):
+        """The network's :class:`~learning.features.network.FeatureConfig`."""
+        return self.model.config
+
+    def load(self) -> NetworkContext:
+        """Load the network now (a bad weights file fails here, not at the first context)."""
+        _ = self.model
+        return self
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_model": None}
 
     def fingerprint(self) -> str:
         scenes = ",".join(f"{k}={v}" for k, v in sorted(self.scene_index.items()))

@@ -7,8 +7,10 @@ consecutive steps. At every step:
    the wrist camera's pre-grasp RGB-D view is rendered
    (:func:`manipulation.execute.render_observation`: the observation ``run_observed_trial``
    would store, before any contact, the same whichever action follows);
-2. **features** - a :class:`learning.contexts.ContextFn` turns it into a context, scaled as
-   the offline replay scales its dataset (below);
+2. **features** - a :class:`learning.contexts.ContextFn` turns it into a context, where the
+   observation was rendered (the simulator's ``observe_context``: for ``bitesim online``, in
+   its simulation process, which loads the network from its file), scaled as the offline
+   replay scales its dataset (below);
 3. **decide** - the policy (LinUCB, Exp-Decay or LinUCB-QG; ``StepInfo.query_cost`` is the
    workload model's c_CL(t)) picks a robot action or the query action;
 4. on a query the **expert** answers (the oracle's best action for the food, or the person
@@ -157,6 +159,7 @@ class OnlineEpisode:
         self.replay_dir = Path(replay_dir) if replay_dir is not None else None
         self.progress = progress or (lambda line: print(line, flush=True))
         self.simulator = simulator if simulator is not None else LocalSimulator()
+        self._context_given = False
         self.plan = plan_online(config)
         self.checkpoint_path = self.out / CHECKPOINT_FILE
         if table is not None:
@@ -261,9 +264,17 @@ class OnlineEpisode:
         no step then builds a station or renders on one for the first time (~35 MB each that
         Drake keeps, taken before the episode instead of during it). Steps are the same bit
         for bit with or without it. Returns how many stations were built."""
+        self._use_context()
         todo = self.plan[len(self.steps) :]
         todo = todo if max_steps is None else todo[:max_steps]
         return self.simulator.prepare([(p.scene, p.food, p.seed) for p in todo])
+
+    def _use_context(self) -> None:
+        """Give the simulator the context function once (it computes each observation's
+        context where it renders: for a simulation process, in the child)."""
+        if not self._context_given:
+            self.simulator.use_context(self.context)
+            self._context_given = True
 
     @property
     def finished(self) -> bool:
@@ -276,14 +287,16 @@ class OnlineEpisode:
         cfg = self.config
         times = dict.fromkeys(STAGES, 0.0)
         tic = _now()
-        rgb, depth = self.simulator.observe(p.scene, p.food, p.seed)
+        self._use_context()
+        seen = self.simulator.observe_context(p.scene, p.food, p.seed)
+        rgb = seen.rgb
+        x = self.scale_context(seen.context)
         image = self.out / "observations" / f"step_{p.t:03d}.png"
         write_png(image, rgb)
-        times["render"] = _now() - tic
-
-        tic = _now()
-        x = self.scale_context(self.context(rgb, depth, p.scene))
-        times["features"] = _now() - tic
+        # The simulator's own times of the render and the context; the rest of the call
+        # (the transfer from a simulation process, the scaling, the PNG) counts as render.
+        times["features"] = seen.context_s
+        times["render"] = _now() - tic - seen.context_s
 
         tic = _now()
         info = StepInfo(

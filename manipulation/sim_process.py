@@ -2,14 +2,17 @@
 
 A loop that alternates learning and simulation (``bitesim online``) asks two things of the
 simulator each step: the observation of a piece (:func:`manipulation.execute.
-render_observation`) and the trial of an action on it (:func:`manipulation.execute.
-run_trial` on the camera station that rendered it). Both run on kept (warm) stations.
+render_observation`) with its context (the loop's context function, installed once with
+``use_context``: a picklable callable ``(rgb, depth, scene) -> vector``), and the trial of
+an action on it (:func:`manipulation.execute.run_trial` on the camera station that rendered
+it). Both run on kept (warm) stations.
 
 - :class:`LocalSimulator` runs them in this process.
-- :class:`SimulationProcess` runs them in a child process that owns the stations, replaced
-  by a fresh one every ``trials_per_child`` trials, so Drake's and VTK's native memory
-  stays bounded however long the loop runs, and never shares a heap with the learner's
-  (torch, the policy). Results are the same bit for bit: the child runs the same functions
+- :class:`SimulationProcess` runs them in a child process that owns the stations and the
+  context function (for the network: torch and its weights, loaded from their file),
+  replaced by a fresh one every ``trials_per_child`` trials, so Drake's, VTK's and torch's
+  native memory stays bounded however long the loop runs, and never shares a heap with the
+  learner's (the policy). Results are the same bit for bit: the child runs the same functions
   on the same seeds (docs/benchmarks.md, "The online loop's memory: Drake in a child
   process of its own", measures both sides).
 
@@ -27,8 +30,10 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -71,8 +76,56 @@ def _exit_with(parent_pid: int, poll_s: float = 1.0) -> None:
     threading.Thread(target=watch, name="bitesim-parent-watch", daemon=True).start()
 
 
+ContextFunction = Callable[[np.ndarray, np.ndarray, str], np.ndarray]
+
+
+@dataclass
+class Observation:
+    """A rendered observation's RGB image and context, and how long each took (s)."""
+
+    rgb: np.ndarray
+    context: np.ndarray
+    render_s: float
+    context_s: float
+
+
+def observe_with(context: ContextFunction | None, scene: str, food: str, seed: int) -> Observation:
+    """Render the trial's pre-grasp observation and apply ``context`` to it."""
+    if context is None:
+        raise BitesimError("no context function in the simulator (use_context first)")
+    tic = time.perf_counter()
+    rgb, depth = render_observation(scene, food, seed)
+    toc = time.perf_counter()
+    x = np.asarray(context(rgb, depth, scene))
+    return Observation(rgb, x, toc - tic, time.perf_counter() - toc)
+
+
+_CHILD_CONTEXT: ContextFunction | None = None  # the child's, from SimulationProcess.use_context
+
+
+def _loaded(context: ContextFunction) -> ContextFunction:
+    """``context``, its ``load()`` called if it has one (a network's weights, from their
+    file: a bad file fails here, before the first step)."""
+    load = getattr(context, "load", None)
+    if callable(load):
+        load()
+    return context
+
+
+def _install_context(context: ContextFunction) -> None:
+    """In the child: keep ``context``, loaded now."""
+    global _CHILD_CONTEXT
+    _CHILD_CONTEXT = _loaded(context)
+
+
+def _observe_in_child(scene: str, food: str, seed: int) -> Observation:
+    return observe_with(_CHILD_CONTEXT, scene, food, seed)
+
+
 class LocalSimulator:
     """The simulator in this process (tests, debugging, a replay that needs the stations)."""
+
+    _context: ContextFunction | None = None
 
     def __enter__(self) -> LocalSimulator:
         return self
@@ -88,6 +141,14 @@ class LocalSimulator:
     def observe(self, scene: str, food: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """The trial's pre-grasp (rgb, depth) observation."""
         return render_observation(scene, food, seed)
+
+    def use_context(self, context: ContextFunction) -> None:
+        """The context function :meth:`observe_context` applies (loaded now, if it loads)."""
+        self._context = _loaded(context)
+
+    def observe_context(self, scene: str, food: str, seed: int) -> Observation:
+        """The trial's pre-grasp observation with its context (:meth:`use_context` first)."""
+        return observe_with(self._context, scene, food, seed)
 
     def trial(self, scene: str, food: str, action: str, seed: int):
         """Plan and simulate ``action`` on the trial's piece, on the camera station that
@@ -124,6 +185,7 @@ class SimulationProcess(LocalSimulator):
         self._pid: int | None = None
         self._trials_done = 0
         self._prepared: list[tuple[str, str, int]] = []
+        self._context = None
 
     def __enter__(self) -> SimulationProcess:
         self._start()
@@ -160,6 +222,8 @@ class SimulationProcess(LocalSimulator):
             return
         self._stop()
         self._start()
+        if self._context is not None:
+            self._call(_install_context, self._context)
         if self._prepared:
             self._call(prepare_stations, self._prepared)
 
@@ -186,6 +250,16 @@ class SimulationProcess(LocalSimulator):
     def observe(self, scene: str, food: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
         self._renew_if_due()
         return self._call(render_observation, scene, food, seed)
+
+    def use_context(self, context: ContextFunction) -> None:
+        """Send ``context`` to the child (pickled: a network goes as its file's path and
+        loads there, now); a replacement child gets it again."""
+        self._call(_install_context, context)
+        self._context = context
+
+    def observe_context(self, scene: str, food: str, seed: int) -> Observation:
+        self._renew_if_due()
+        return self._call(_observe_in_child, scene, food, seed)
 
     def trial(self, scene: str, food: str, action: str, seed: int):
         record = self._call(run_trial, scene, food, action, seed, camera=CameraConfig())

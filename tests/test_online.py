@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import sys
 from pathlib import Path
 
@@ -28,6 +29,7 @@ from learning.experts import (
 )
 from learning.workload import DELAYED
 from manipulation.errors import BitesimError, ConfigError
+from manipulation.sim_process import LocalSimulator, SimulationProcess
 from manipulation.station import CameraConfig, StationOptions
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -286,6 +288,18 @@ def test_network_contexts_match_the_features_pipeline_and_drive_an_episode(tmp_p
     assert mine.shape == (len(data.trials), 32)
     assert np.allclose(mine, np.load(bandit / "contexts.npy"), atol=1e-5)
     assert np.allclose(ctx(rgb[3], depth[3], data.trials["scene"][3]), mine[3], atol=1e-5)
+    # A pickled copy (what a simulation process receives) carries the path, not the network,
+    # and gives the same contexts bit for bit, in this process and in a child.
+    copy = pickle.loads(pickle.dumps(ctx))
+    assert copy._model is None and copy.fingerprint() == ctx.fingerprint()
+    scene = str(data.trials["scene"][3])
+    assert np.array_equal(copy(rgb[3], depth[3], scene), ctx(rgb[3], depth[3], scene))
+    local = LocalSimulator()
+    local.use_context(ctx)
+    with SimulationProcess() as sim:
+        sim.use_context(ctx)
+        seen = sim.observe_context(scene, "banana", 5)
+    assert np.array_equal(seen.context, local.observe_context(scene, "banana", 5).context)
 
     foods = sorted(set(data.trials["food"]))
     args = [

@@ -74,6 +74,26 @@ def test_the_child_observes_and_simulates_as_this_process_does(child, scene, foo
     assert child.kept_stations() >= 1  # the prepared kind, built again
 
 
+def test_contexts_come_from_the_child_as_from_this_process(child):
+    """The context function travels to the child once and to every replacement."""
+    from learning.contexts import PixelContext
+
+    local = LocalSimulator()
+    with pytest.raises(BitesimError, match="use_context first"):
+        local.observe_context("wall", "banana", 5)
+    local.use_context(PixelContext())
+    child.use_context(PixelContext())
+    for scene, food, seed in [("wall", "banana", 5), ("isolated", "carrot", 1)]:
+        seen = child.observe_context(scene, food, seed)
+        here = local.observe_context(scene, food, seed)
+        assert np.array_equal(seen.rgb, here.rgb) and np.array_equal(seen.context, here.context)
+        assert seen.context.shape == (PixelContext().dim,) and seen.render_s > 0
+        pid = child.pid
+        child.trial(scene, food, "VS-0", seed)
+    child.observe_context("wall", "banana", 5)  # a replacement child has it too
+    assert child.pid != pid
+
+
 def test_trials_per_child_must_be_positive():
     with pytest.raises(BitesimError, match="trials_per_child: got 0; valid: >= 1 or None"):
         SimulationProcess(trials_per_child=0)

@@ -7,6 +7,6 @@ dataset's per-trial labels, whose penultimate layer gives the bandits' contexts.
 - :mod:`~learning.features.checks`: per-food mean baseline, ridge realisability
 - :mod:`~learning.features.pipeline`: dataset -> contexts, checks, outputs (the CLI's work)
 - :mod:`~learning.features.synthetic`: a tiny learnable image dataset for tests
-
-Importing this package imports torch.
+- :mod:`~learning.features.files`: the metadata beside a weights file, a file's digest
+  (imports no torch)
 """

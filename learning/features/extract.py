@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from learning.features.files import metadata_path, read_metadata
 from learning.features.network import FeatureConfig, SPANet
 from learning.features.training import Inputs, deterministic
 from manipulation.errors import BitesimError
@@ -34,11 +35,6 @@ def extract(model: SPANet, data: Inputs, batch_size: int = 256,
     return contexts, probs
 
 
-def metadata_path(weights: Path) -> Path:
-    """The metadata file beside a weights file: ``X.pt`` -> ``X.json``."""
-    return Path(weights).with_suffix(".json")
-
-
 def save_weights(path: Path, model: SPANet, metadata: dict) -> tuple[Path, Path]:
     """The state_dict to ``path`` and ``{"config": ..., **metadata}`` as JSON beside it."""
     path = Path(path)
@@ -53,14 +49,11 @@ def save_weights(path: Path, model: SPANet, metadata: dict) -> tuple[Path, Path]
 def load_weights(path: Path) -> tuple[SPANet, dict]:
     """A network from a state_dict and its metadata file (which holds the config)."""
     path = Path(path)
-    meta_path = metadata_path(path)
-    for p in (path, meta_path):
-        if not p.is_file():
-            raise BitesimError(f"no such file: {p} (weights need their .json metadata beside)")
+    meta = read_metadata(path)
     try:
-        meta = json.loads(meta_path.read_text())
         config = FeatureConfig.from_dict(meta["config"])
     except (ValueError, KeyError, TypeError) as err:
+        meta_path = metadata_path(path)
         raise BitesimError(f"{meta_path}: not a feature-network metadata file ({err})") from err
     model = SPANet(config)
     try:
