@@ -9,7 +9,11 @@ yields the results as they finish (serially in this process when ``workers <= 1`
 - environment variables set while the workers start (one BLAS thread per worker);
 - errors that reach the parent: a task's exception is re-raised there as itself (every
   project error pickles, manipulation/errors.py); a worker that dies (killed, out of
-  memory) ends the run with one line saying so, never a hang; pending tasks are cancelled.
+  memory) ends the run with one line saying so, never a hang; pending tasks are cancelled;
+- workers that never outlive the parent: a parent killed outright (SIGKILL, the OOM
+  killer) cannot stop its executor, and its workers would wait for work forever, each
+  holding its memory (:func:`exit_with_parent`; measured: without it both workers of a
+  killed two-worker pool were still there after the parent was gone).
 
 Ray is the other backend (:func:`manipulation.parallel.ray_map`).
 """
@@ -20,6 +24,8 @@ import contextlib
 import multiprocessing as mp
 import os
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -41,6 +47,28 @@ def environment(env: dict[str, str]) -> Iterator[None]:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+
+
+def exit_with_parent(parent_pid: int, poll_s: float = 1.0) -> None:
+    """In a child process: a daemon thread that ends it within ``poll_s`` of ``parent_pid``
+    being gone."""
+
+    def watch() -> None:
+        while True:
+            time.sleep(poll_s)
+            try:
+                os.kill(parent_pid, 0)
+            except (ProcessLookupError, PermissionError):  # gone (or the pid reused)
+                os._exit(1)
+
+    threading.Thread(target=watch, name="bitesim-parent-watch", daemon=True).start()
+
+
+def _start_worker(parent_pid: int, initializer: Callable | None, initargs: tuple) -> None:
+    """A pool worker's initializer: the parent watch, then the caller's initializer."""
+    exit_with_parent(parent_pid)
+    if initializer is not None:
+        initializer(*initargs)
 
 
 class WorkerPool:
@@ -74,8 +102,8 @@ class WorkerPool:
             self._executor = ProcessPoolExecutor(
                 self.workers,
                 mp_context=mp.get_context(self.start_method),
-                initializer=self.initializer,
-                initargs=self.initargs,
+                initializer=_start_worker,
+                initargs=(os.getpid(), self.initializer, self.initargs),
                 max_tasks_per_child=self.max_tasks_per_child,
             )
             if self.env:  # start every worker now, while the environment holds
@@ -86,6 +114,13 @@ class WorkerPool:
         if self._executor is not None:
             self._executor.shutdown(wait=True, cancel_futures=True)
             self._executor = None
+
+    @property
+    def pids(self) -> list[int]:
+        """The worker processes started so far (none when the pool runs serially)."""
+        if self._executor is None:
+            return []
+        return sorted(self._executor._processes)
 
     def map_unordered(self, fn: Callable, items: Iterable) -> Iterator:
         """Yield ``fn(item)`` for every item, in the order the tasks finish."""

@@ -28,7 +28,6 @@ import multiprocessing as mp
 import os
 import signal
 import sys
-import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -40,7 +39,7 @@ import numpy as np
 from manipulation import warm
 from manipulation.errors import BitesimError
 from manipulation.execute import render_observation, run_trial
-from manipulation.pools import environment
+from manipulation.pools import environment, exit_with_parent
 from manipulation.station import CameraConfig
 from manipulation.trial_setup import prepare_stations
 
@@ -57,23 +56,13 @@ def rss_mb(pid: int | str = "self") -> float:
     return float("nan")
 
 
-def _exit_with(parent_pid: int, poll_s: float = 1.0) -> None:
-    """The child's initializer: a daemon thread that ends the child once ``parent_pid`` is
-    gone (a parent killed outright, by SIGKILL or the OOM killer, cannot stop its executor,
-    and the child would wait for work forever, holding its stations' memory); and Ctrl-C
-    ignored, since the terminal sends it to the whole process group: the parent handles it
-    (its checkpoint is kept) and stops the child."""
+def _start_child(parent_pid: int) -> None:
+    """The child's initializer: it ends once ``parent_pid`` is gone
+    (:func:`~manipulation.pools.exit_with_parent`), and it ignores Ctrl-C, which the
+    terminal sends to the whole process group: the parent handles it (its checkpoint is
+    kept) and stops the child."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-    def watch() -> None:
-        while True:
-            time.sleep(poll_s)
-            try:
-                os.kill(parent_pid, 0)
-            except (ProcessLookupError, PermissionError):  # gone (or the pid reused)
-                os._exit(1)
-
-    threading.Thread(target=watch, name="bitesim-parent-watch", daemon=True).start()
+    exit_with_parent(parent_pid)
 
 
 ContextFunction = Callable[[np.ndarray, np.ndarray, str], np.ndarray]
@@ -204,7 +193,7 @@ class SimulationProcess(LocalSimulator):
             self._executor = ProcessPoolExecutor(
                 1,
                 mp_context=mp.get_context(self.start_method),
-                initializer=_exit_with,
+                initializer=_start_child,
                 initargs=(os.getpid(),),
             )
             self._pid = self._call(os.getpid)  # started now, while the environment holds

@@ -1,6 +1,6 @@
 """The online loop's simulator in a child process (manipulation/sim_process.py): the same
-observations and trials as in this process, errors that reach the caller, and a child that
-never outlives its parent."""
+observations, contexts and trials as in this process, errors that reach the caller, and a
+child that never outlives its parent (nor do the workers of manipulation/pools.py)."""
 
 from __future__ import annotations
 
@@ -116,27 +116,33 @@ def test_a_dead_child_is_one_clear_error_and_outside_its_block_too():
         sim.kept_stations()
 
 
-def test_the_child_ends_when_its_parent_is_killed_outright(tmp_path):
+@pytest.mark.parametrize(("module", "start"), [
+    ("manipulation.sim_process", "SimulationProcess() as sim:\n        pids = [sim.pid]"),
+    # The dataset's and the sweeps' pool, its two workers started at once by its env.
+    ("manipulation.pools",
+     "WorkerPool(2, env={'BITESIM_T': '1'}) as pool:\n        pids = pool.pids"),
+], ids=["simulation process", "worker pool"])  # fmt: skip
+def test_children_end_when_their_parent_is_killed_outright(tmp_path, module, start):
     script = tmp_path / "parent.py"
     script.write_text(
         "import sys, time\n"
-        "from manipulation.sim_process import SimulationProcess\n"
+        f"from {module} import *\n"
         "if __name__ == '__main__':\n"
-        "    with SimulationProcess() as sim:\n"
-        "        print(sim.pid, flush=True)\n"
+        f"    with {start}\n"
+        "        print(*pids, flush=True)\n"
         "        time.sleep(120)\n"
     )
     parent = subprocess.Popen([sys.executable, str(script)], cwd=str(ROOT),
                               stdout=subprocess.PIPE, text=True)  # fmt: skip
     try:
-        pid = int(parent.stdout.readline())
-        assert _alive(pid)
+        pids = [int(p) for p in parent.stdout.readline().split()]
+        assert pids and all(_alive(pid) for pid in pids)
         parent.send_signal(signal.SIGKILL)
         parent.wait(timeout=30)
         deadline = time.monotonic() + 15
-        while _alive(pid) and time.monotonic() < deadline:
+        while any(_alive(pid) for pid in pids) and time.monotonic() < deadline:
             time.sleep(0.2)
-        assert not _alive(pid), "the simulating child outlived its killed parent"
+        assert not any(_alive(pid) for pid in pids), "a child outlived its killed parent"
     finally:
         parent.kill()
         parent.stdout.close()
