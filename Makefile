@@ -30,7 +30,7 @@ test: $(STAMP)
 	  && (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
 	  >/dev/null 2>&1 || echo "make test: chromium not installed; the replay browser test will skip"; }
 	$(PY) -c "from learning.shipped import ensure_bandit_data; ensure_bandit_data()"
-	DRAKE_ALLOW_NETWORK=meshcat $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial"
+	DRAKE_ALLOW_NETWORK=meshcat $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not serial" --durations=15
 	DRAKE_ALLOW_NETWORK=meshcat $(PY) -m pytest -q -m serial
 
 lint: $(STAMP)

@@ -76,5 +76,9 @@ def build_policy(config: OnlineConfig, dim: int, pretraining: Pretraining | None
             f"pretraining {config.pretrain!r} needs a bandit dataset (contexts + trials); "
             "give one, or use pretraining 'none'"
         )
+    if fit:
+        # Room for every step's observation in every arm, taken now: an arm that outgrew
+        # its rows mid-episode reallocated them (a step in the learner's memory).
+        model.reserve(config.n_steps)
     rng = generator(config.seed, "policy", 0)  # policy seed 0 of learning.experiment
     return registry.make_policy(config.method, config.policy, n, dim, rng, model)

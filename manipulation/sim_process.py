@@ -89,6 +89,18 @@ def observe_with(context: ContextFunction | None, scene: str, food: str, seed: i
     return Observation(rgb, x, toc - tic, time.perf_counter() - toc)
 
 
+def prepare_with(context: ContextFunction | None, trials: list[tuple[str, str, int]]) -> int:
+    """Build (and render once on) the kept stations the (scene, food, seed) trials need
+    (:func:`manipulation.trial_setup.prepare_stations`), then pass the first trial's
+    observation through ``context`` once, so that its first allocations (torch's, for a
+    network) are taken here too, not in the loop; the loop's steps are the same bit for
+    bit. Returns how many stations were built."""
+    built = prepare_stations(list(trials))
+    if context is not None and trials:
+        observe_with(context, *trials[0])
+    return built
+
+
 _CHILD_CONTEXT: ContextFunction | None = None  # the child's, from SimulationProcess.use_context
 
 
@@ -107,6 +119,10 @@ def _install_context(context: ContextFunction) -> None:
     _CHILD_CONTEXT = _loaded(context)
 
 
+def _prepare_in_child(trials: list[tuple[str, str, int]]) -> int:
+    return prepare_with(_CHILD_CONTEXT, trials)
+
+
 def _observe_in_child(scene: str, food: str, seed: int) -> Observation:
     return observe_with(_CHILD_CONTEXT, scene, food, seed)
 
@@ -123,9 +139,10 @@ class LocalSimulator:
         pass
 
     def prepare(self, trials: list[tuple[str, str, int]]) -> int:
-        """Build (and render once on) the kept stations the (scene, food, seed) trials need;
-        returns how many were built (:func:`manipulation.trial_setup.prepare_stations`)."""
-        return prepare_stations(list(trials))
+        """Build (and render once on) the kept stations the (scene, food, seed) trials need,
+        and warm the context function on the first (:func:`prepare_with`); returns how many
+        stations were built."""
+        return prepare_with(self._context, list(trials))
 
     def observe(self, scene: str, food: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """The trial's pre-grasp (rgb, depth) observation."""
@@ -214,7 +231,7 @@ class SimulationProcess(LocalSimulator):
         if self._context is not None:
             self._call(_install_context, self._context)
         if self._prepared:
-            self._call(prepare_stations, self._prepared)
+            self._call(_prepare_in_child, self._prepared)
 
     @property
     def pid(self) -> int | None:
@@ -234,7 +251,7 @@ class SimulationProcess(LocalSimulator):
 
     def prepare(self, trials: list[tuple[str, str, int]]) -> int:
         self._prepared = list(trials)
-        return self._call(prepare_stations, self._prepared)
+        return self._call(_prepare_in_child, self._prepared)
 
     def observe(self, scene: str, food: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
         self._renew_if_due()

@@ -155,6 +155,29 @@ def test_model_copy_is_independent():
     assert not np.allclose(model.scores(x)[0], clone.scores(x)[0])
 
 
+@pytest.mark.parametrize("extra", [0, 3, 40])
+def test_reserved_rows_change_nothing_but_the_reallocations(extra):
+    """Arms given room up front (the online episode's reserve) score and update bit for bit
+    as arms that grow as they go, through their switch to the dense form."""
+    rng = np.random.default_rng(3)
+    X, a, r = rng.normal(size=(12, 5)), rng.integers(0, 2, 12), rng.random(12)
+    grown, reserved = (LinearUCBModel(LinUCBConfig(dense_after=9), 2, 5) for _ in range(2))
+    for model in (grown, reserved):
+        model.pretrain(X, a, r)
+    reserved.reserve(extra)
+    buffers = [arm._U for arm in reserved.arms]
+    for _ in range(20):
+        x, action = rng.normal(size=5), int(rng.integers(0, 2))
+        for got, want in zip(reserved.scores(x), grown.scores(x), strict=True):
+            assert np.array_equal(got, want)
+        grown.update(x, action, 1.0)
+        reserved.update(x, action, 1.0)
+        if extra == 40:  # room for all: no arm reallocated its rows before turning dense
+            for arm, rows in zip(reserved.arms, buffers, strict=True):
+                assert arm.is_dense or arm._U is rows
+    assert all(arm.is_dense for arm in reserved.arms)
+
+
 @pytest.mark.parametrize("c", [0.0, 0.3, 1.0])
 def test_exp_decay_query_frequency_matches_exp_minus_cn(c):
     """Monte Carlo: P(query on the first trial of item N) = exp(-cN); never on later trials."""

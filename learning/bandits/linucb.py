@@ -63,6 +63,11 @@ class LinearUCBModel:
             rows = actions == a
             arm.fit_batch(X[rows], np.asarray(rewards, dtype=np.float64)[rows])
 
+    def reserve(self, extra: int) -> None:
+        """Room for ``extra`` more observations in every arm (:meth:`RidgeArm.reserve`)."""
+        for arm in self.arms:
+            arm.reserve(extra)
+
     def copy(self, extra_capacity: int = 0) -> LinearUCBModel:
         """An independent copy (e.g. of a pretrained model for a new episode)."""
         new = copy.copy(self)  # config and sizes; the arms and the cache are replaced

@@ -76,6 +76,13 @@ class RidgeArm:
         M[:k, :k] = self._M[:k, :k]
         self._U, self._M = U, M
 
+    def reserve(self, extra: int) -> None:
+        """Room for ``extra`` more observations in the low-rank form, up to ``dense_after``
+        (where the arm turns dense), allocated now: no update then reallocates, and the
+        rows' pages are committed only as they are written."""
+        if not self.is_dense:
+            self._reserve(min(self.n_obs + max(int(extra), 0), self.dense_after))
+
     def _make_dense(self) -> None:
         k = self.n_obs
         inv = np.eye(self.dim) / self.lam
