@@ -176,6 +176,21 @@ def test_contexts_shape_dtype_and_batch_independence(tiny_run, dataset_dir):
     np.testing.assert_allclose(one[0], tiny_run.contexts[5], rtol=1e-4, atol=1e-5)
 
 
+def test_contexts_need_no_deterministic_algorithms(tiny_run, dataset_dir):
+    """extract fixes the threads only (turning torch's deterministic algorithms on imports
+    its compiler stack, seconds in every fresh process); with them on, the contexts and
+    probabilities are the same bit for bit."""
+    data = load_inputs(load_dataset(dataset_dir), tiny_run.config)
+    plain = extract(tiny_run.model, data)
+    assert not torch.are_deterministic_algorithms_enabled()
+    torch.use_deterministic_algorithms(True)
+    try:
+        strict = extract(tiny_run.model, data)
+    finally:
+        torch.use_deterministic_algorithms(False)
+    assert all(np.array_equal(a, b) for a, b in zip(plain, strict, strict=True))
+
+
 def test_network_beats_food_mean_and_contexts_beat_pixels(tiny_run):
     ch = tiny_run.checks
     assert ch["n_train"] > 0 and ch["n_holdout"] > 0 and ch["n_new"] > 0

@@ -11,7 +11,7 @@ import torch
 
 from learning.features.files import metadata_path, read_metadata
 from learning.features.network import FeatureConfig, SPANet
-from learning.features.training import Inputs, deterministic
+from learning.features.training import Inputs, fixed_threads
 from manipulation.errors import BitesimError
 
 
@@ -25,7 +25,10 @@ def extract(model: SPANet, data: Inputs, batch_size: int = 256,
     n, d = len(data), model.config.dim
     contexts = np.empty((n, d), dtype=np.float32)
     probs = np.empty((n, model.head.out_features), dtype=np.float32)
-    with deterministic(threads), torch.inference_mode():
+    # Threads fixed, deterministic algorithms not needed: the CPU kernels of this forward
+    # pass give the same contexts bit for bit with and without them (checked on 96 shipped
+    # observations against data/bandit/contexts.npy, and by tests/test_features.py).
+    with fixed_threads(threads), torch.inference_mode():
         for start in range(0, n, batch_size):
             sl = slice(start, start + batch_size)
             x = model.features(data.images(sl), data.scene[sl])

@@ -71,17 +71,30 @@ def masked_loss(probs: torch.Tensor, action: torch.Tensor, success: torch.Tensor
 
 
 @contextlib.contextmanager
-def deterministic(threads: int):
-    """Deterministic algorithms and a fixed thread count inside; restored on exit."""
-    old_det = torch.are_deterministic_algorithms_enabled()
+def fixed_threads(threads: int):
+    """torch's intra-op thread count fixed inside (the contexts depend on it); restored on
+    exit."""
     old_threads = torch.get_num_threads()
-    torch.use_deterministic_algorithms(True)
     torch.set_num_threads(threads)
     try:
         yield
     finally:
-        torch.use_deterministic_algorithms(old_det)
         torch.set_num_threads(old_threads)
+
+
+@contextlib.contextmanager
+def deterministic(threads: int):
+    """Deterministic algorithms and a fixed thread count inside (training); restored on
+    exit. Turning the algorithms on imports torch's compiler stack (sympy and dynamo: ~5 s
+    and tens of MB in a fresh process), so inference, whose CPU kernels are deterministic
+    without it, fixes only the threads (:func:`fixed_threads`)."""
+    old_det = torch.are_deterministic_algorithms_enabled()
+    torch.use_deterministic_algorithms(True)
+    try:
+        with fixed_threads(threads):
+            yield
+    finally:
+        torch.use_deterministic_algorithms(old_det)
 
 
 def evaluate_loss(model: SPANet, data: Inputs, config: FeatureConfig,
