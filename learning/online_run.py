@@ -15,10 +15,12 @@ from learning.shipped import ROOT, has_trial_dataset
 from learning.shipped import TRIALS as SHIPPED_TRIALS
 from learning.shipped import WEIGHTS as SHIPPED_WEIGHTS
 
-# How many trials the child process that renders and simulates runs before a fresh one
-# replaces it (manipulation/sim_process.py; docs/benchmarks.md, "The online loop's memory:
-# Drake in a child process of its own").
-TRIALS_PER_CHILD = 100
+# How many trials the child process that renders, computes contexts and simulates runs
+# before a fresh one replaces it (manipulation/sim_process.py). Measured over 500 steps
+# (docs/benchmarks.md, "The online loop's memory: the contexts in the child"): every 50
+# trials +44 MB after step 10 at ~5% of the wall time in replacements (~10 s each), every
+# 100 +52 and +68 MB at ~2.5%; the issue's bound is 50 MB.
+TRIALS_PER_CHILD = 50
 
 DEFAULT_OUT = Path("out/online")
 # Options that make up the OnlineConfig: with --resume, the stored value is used unless the

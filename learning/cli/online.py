@@ -77,7 +77,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--trials-per-child",
         TRIALS_PER_CHILD,
         "replace the child process "
-        "that renders and simulates after N trials (keeps Drake's memory bounded)",
+        "that renders, computes contexts and simulates after N trials (keeps Drake's and "
+        "torch's memory bounded)",
     )
     options.add_flag(
         o,
