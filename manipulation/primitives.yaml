@@ -19,7 +19,9 @@
 #   insertion_depth_m  vertical depth of the tine tip below the food's top at the end of
 #                      the stroke (the planner clamps it to stay above the plate).
 #   dwell_s            wait with the tines in the food before lifting.
-#   lift_height_m      straight vertical lift after the dwell.
+#   lift_height_m      straight vertical lift after the dwell (ADA: 2 x moveOutofFood =
+#                      5 cm, src/action/Skewer.cpp and config/gen2_feeding_demo.yaml of
+#                      personalrobotics/ada_feeding; success needs the food >= 3 cm up).
 #   speed_scaling      fraction (0, 1] of the arm's joint velocity/acceleration/jerk
 #                      limits the primitive may use.
 #   stroke_aim         optional, default food_top: the stroke ends over the food's centre,
@@ -35,7 +37,7 @@ primitives:
     approach_angle_deg: 0.0
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
   - name: VS-90
     pitch_rad: 0.0
@@ -44,7 +46,7 @@ primitives:
     approach_angle_deg: 0.0
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
   - name: TV-0
     pitch_rad: 0.5
@@ -53,7 +55,7 @@ primitives:
     approach_angle_deg: 0.0
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
   - name: TV-90
     pitch_rad: 0.5
@@ -62,7 +64,7 @@ primitives:
     approach_angle_deg: 0.0
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
   - name: TA-0
     pitch_rad: -0.39269908
@@ -71,7 +73,7 @@ primitives:
     approach_angle_deg: -26.565051
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
   - name: TA-90
     pitch_rad: -0.39269908
@@ -80,5 +82,5 @@ primitives:
     approach_angle_deg: -26.565051
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
