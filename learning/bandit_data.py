@@ -3,7 +3,7 @@
 A :class:`BanditDataset` holds one row per trial: its context (N x d), food, scene, robot
 action and success. From it come the success table s(food[, scene], action) (empirical
 success rates), each food's best pitch, and the split into the pretraining foods D_p (best
-pitch TA or TV) and the validation foods D_v (best pitch VS).
+pitch TA or TV) and the validation foods D_v (best pitch VS, a tie with VS included).
 
 Loaders: :func:`from_original` / :func:`load_original` (the original public format,
 rows ``[features..., action, loss, food, scene]``), :func:`from_trials` / :func:`load_trials`
@@ -111,8 +111,19 @@ class BanditDataset:
         return np.argmax(self.success_table(), axis=1)
 
     def best_pitch(self) -> np.ndarray:
-        """Per food, the pitch (index into PITCHES) of its best action."""
+        """Per food, the pitch (index into PITCHES) of its best action: on a tie, the first
+        of VS, TV, TA that reaches the best rate (the actions' canonical order)."""
         return ACTION_PITCH[self.best_actions()]
+
+    def pitches_at_best(self) -> tuple[tuple[str, ...], ...]:
+        """Per food, every pitch one of whose actions reaches the food's best rate (more
+        than one: a tie), in the order VS, TV, TA."""
+        table = self.success_table()
+        at_best = table == table.max(axis=1, keepdims=True)
+        return tuple(
+            tuple(p for i, p in enumerate(PITCHES) if np.any(row[ACTION_PITCH == i]))
+            for row in at_best
+        )
 
     def foods_with_best_pitch(self, pitches: tuple[str, ...]) -> tuple[int, ...]:
         """Indices of the foods whose best pitch is one of ``pitches``."""
@@ -120,9 +131,16 @@ class BanditDataset:
         return tuple(int(f) for f in np.flatnonzero(np.isin(self.best_pitch(), wanted)))
 
     def split(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
-        """(D_p, D_v): foods whose best pitch is TA or TV, and those whose best pitch is VS."""
-        pretrain = self.foods_with_best_pitch(("TA", "TV"))
-        validation = self.foods_with_best_pitch(("VS",))
+        """(D_p, D_v): D_v the foods on which a VS action reaches the best rate, a tie with
+        TV or TA included; D_p the foods whose best rate only TV or TA actions reach.
+
+        This is the one rule that puts every food in a set and keeps a VS action out of
+        D_p's optimal actions (method.md asks the two sets' optimal actions to be
+        disjoint): a food on which VS ties a tilted pitch would teach the pretraining a
+        D_v-optimal action. It equals :meth:`foods_with_best_pitch` of TA and TV."""
+        tied = self.pitches_at_best()
+        pretrain = tuple(f for f, ps in enumerate(tied) if "VS" not in ps)
+        validation = tuple(f for f, ps in enumerate(tied) if "VS" in ps)
         if not validation:
             raise BitesimError("no food has VS as its best pitch, so the validation set is empty")
         return pretrain, validation
@@ -132,9 +150,17 @@ class BanditDataset:
         return np.flatnonzero(np.isin(self.food, np.asarray(foods, dtype=int)))
 
     def describe(self) -> str:
-        """One line: size and split."""
+        """One line: size and split; a food whose best rate several pitches reach is marked
+        with them, e.g. ``kale (VS/TV/TA)``."""
         dp, dv = self.split()
-        names = lambda fs: ", ".join(self.food_names[f] for f in fs)  # noqa: E731
+        tied = self.pitches_at_best()
+
+        def names(foods):
+            return ", ".join(
+                self.food_names[f] + (f" ({'/'.join(tied[f])})" if len(tied[f]) > 1 else "")
+                for f in foods
+            )
+
         return (
             f"{self.n_rows} trials, d={self.dim}, {self.n_foods} foods, "
             f"{len(self.scene_names)} scenes; D_p=[{names(dp)}]; D_v=[{names(dv)}]"

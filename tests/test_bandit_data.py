@@ -117,6 +117,44 @@ def test_simulated_trials_loader_and_split(tmp_path):
         from_trials(table.drop(columns="scene"), contexts)
 
 
+def _table_with_wins(wins_by_food: dict[str, dict[str, int]], n: int = 10) -> pd.DataFrame:
+    """n trials per (food, action) in one scene, the first ``wins`` of them successes."""
+    records = [
+        {"food": food, "scene": "isolated", "action": a, "success": i < wins.get(a, 0)}
+        for food, wins in wins_by_food.items()
+        for a in ACTIONS
+        for i in range(n)
+    ]
+    return pd.DataFrame(records)
+
+
+@pytest.mark.parametrize(
+    ("wins", "tied", "in_pretraining"),
+    [
+        ({"VS-90": 7}, ("VS",), False),
+        ({"TA-0": 7}, ("TA",), True),
+        ({"VS-0": 7, "TA-90": 7}, ("VS", "TA"), False),  # VS ties TA: D_v
+        ({"TV-90": 7, "TA-0": 7}, ("TV", "TA"), True),  # tilted only: D_p
+        ({a: 3 for a in ACTIONS}, ("VS", "TV", "TA"), False),  # every action ties
+    ],
+)
+def test_split_puts_a_food_on_which_vs_ties_in_validation(wins, tied, in_pretraining):
+    table = _table_with_wins({"probe": wins, "anchor_vs": {"VS-0": 9}, "anchor_ta": {"TA-0": 9}})
+    data = from_trials(table, np.zeros((len(table), 1)))
+    probe = data.food_names.index("probe")
+    assert data.pitches_at_best()[probe] == tied
+    dp, dv = data.split()
+    assert (probe in dp) == in_pretraining and (probe in dv) != in_pretraining
+    # No VS action is optimal on any D_p food; every D_v food has an optimal VS action.
+    table_ = data.success_table()
+    optimal = table_ == table_.max(axis=1, keepdims=True)
+    vs = np.array([a.startswith("VS") for a in ACTIONS])
+    assert not optimal[list(dp)][:, vs].any() and optimal[list(dv)][:, vs].any(axis=1).all()
+    assert set(dp) == set(data.foods_with_best_pitch(("TA", "TV")))
+    if len(tied) > 1:
+        assert f"probe ({'/'.join(tied)})" in data.describe()
+
+
 def test_synthetic_dataset_has_disjoint_optimal_actions():
     data = synthetic_dataset(dim=16, seed=3)
     dp, dv = data.split()
