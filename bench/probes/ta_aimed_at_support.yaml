@@ -20,7 +20,7 @@ primitives:
     approach_angle_deg: -37.874984
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
     stroke_aim: support
   - name: TA-90
@@ -30,6 +30,6 @@ primitives:
     approach_angle_deg: -37.874984
     insertion_depth_m: 0.02
     dwell_s: 0.5
-    lift_height_m: 0.10
+    lift_height_m: 0.05
     speed_scaling: 1.0
     stroke_aim: support
