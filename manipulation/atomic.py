@@ -16,6 +16,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import BinaryIO
 
+from manipulation.errors import BitesimError
+
 TMP_PREFIX = ".tmp-"
 
 
@@ -60,8 +62,6 @@ class DirectoryLock:
         self.what = what
 
     def __enter__(self) -> DirectoryLock:
-        from manipulation.errors import BitesimError
-
         self.root.mkdir(parents=True, exist_ok=True)
         me = f"{socket.gethostname()} {os.getpid()}"
         for _ in range(2):

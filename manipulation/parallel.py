@@ -13,6 +13,7 @@ import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
+from manipulation.errors import BitesimError
 from manipulation.pools import WorkerPool
 
 RAY_MAX_RETRIES = 3  # a Ray task whose worker dies is run again this many times
@@ -35,6 +36,7 @@ class TrialSpec:
 
 
 def _run(spec: TrialSpec) -> dict:
+    # Drake loads here, in the worker: a parent that only checks its input stays light.
     from manipulation.execute import run_trial
 
     action = spec.primitive if spec.primitive is not None else spec.action
@@ -56,8 +58,6 @@ def ray_map(
     """Yield ``fn(item)`` for every item as Ray tasks on the cluster at ``address`` finish
     (a task whose worker dies is retried ``max_retries`` times). ``fn`` must be a
     module-level function of plain, picklable data."""
-    from manipulation.errors import BitesimError
-
     try:
         import ray
     except ImportError as err:

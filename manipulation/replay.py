@@ -33,6 +33,7 @@ from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from manipulation.atomic import atomic_write_text
 from manipulation.errors import BitesimError
 from manipulation.execute import run_trial
+from manipulation.sweep import primitive_of
 from manipulation.tines import FREE, INSIDE, RELEASED
 
 TINE_STATE_COLOURS = {
@@ -165,8 +166,6 @@ def record_trial_html(path, scene: str, food: str, action: str, seed: int, **tri
 def record_sweep_replay(path, record: dict) -> Path:
     """Replay one trial of a sweep (``record`` from :func:`manipulation.sweep.run_sweep`,
     with its primitive's fields) as a self-contained HTML file."""
-    from manipulation.sweep import primitive_of
-
     _, written = record_trial_html(
         path, record["scene"], record["food"], primitive_of(record), record["seed"]
     )

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from manipulation.errors import ConfigError
+from manipulation.errors import ConfigError, unknown_name
 
 
 def read_user_text(path, what: str, valid: str = "an existing YAML file") -> str:
@@ -154,8 +154,6 @@ def check_run_size(what: str, size: int, limit: int, force: bool) -> None:
 def check_names(option: str, names, valid, kind: str = "name") -> tuple[str, ...]:
     """``names`` as a tuple of known names without repeats; one rule for every subcommand
     that takes a list of foods, scenes or actions."""
-    from manipulation.errors import unknown_name
-
     names = tuple(names)
     valid = tuple(valid)
     if not names:

@@ -136,6 +136,31 @@ def test_manipulation_has_no_import_cycle():
             visit(module, [])
 
 
+def _function_level_imports(package: str) -> set[tuple[str, str]]:
+    """(module, imported project module) for every import inside a function."""
+    import ast
+
+    found = set()
+    for path in sorted((ROOT / package).rglob("*.py")):
+        module = ".".join(path.relative_to(ROOT).with_suffix("").parts)
+        for fn in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(fn):
+                if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(package):
+                    found.add((module, node.module))
+    return found
+
+
+def test_manipulation_imports_its_own_modules_at_module_level():
+    """No cycle forces a function-level import; the two left load Drake in a pool worker, so
+    that a parent that only validates its input does not (~0.4 s)."""
+    assert _function_level_imports("manipulation") == {
+        ("manipulation.parallel", "manipulation.execute"),
+        ("manipulation.dataset.generate", "manipulation.execute"),
+    }
+
+
 def test_the_replay_is_a_leaf_of_the_core():
     """Meshcat and the replay are imported by nothing in manipulation but the replay."""
     graph = _project_imports("manipulation")

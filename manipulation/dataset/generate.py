@@ -41,6 +41,7 @@ class GenerationResult:
 
 def run_key(key: TrialKey) -> tuple[TrialKey, dict, object, object]:
     """Worker body: one observed trial, as plain data (picklable)."""
+    # Drake loads here, in the worker: a parent that only checks its input stays light.
     from manipulation.execute import run_observed_trial
 
     out = run_observed_trial(key.scene, key.food, key.action, key.seed)
