@@ -11,6 +11,7 @@ atomic checkpoint. ``--items 50 --attempts 10`` is the 500-step memory run.
     .venv/bin/python bench/bench_online.py [--items 3] [--attempts 4] [--context auto]
                                            [--cpu] [--demo] [--in-process]
                                            [--trials-per-child N] [--spare-lead N]
+                                           [--observe-ahead N]
                                            (prints a Markdown snippet)
 
 As ``bitesim online`` does, the renders and trials run in a child process of their own
@@ -18,7 +19,10 @@ As ``bitesim online`` does, the renders and trials run in a child process of the
 loop did before. ``--spare-lead N`` starts each replacement child N trials before it is due
 (the default, ``SPARE_LEAD_TRIALS``, as ``bitesim online``); 0 starts it at the swap, as
 before 2026-12-18's third session. The spare uses the core the waiting loop leaves idle,
-so compare the two unpinned, one after the other.
+so compare the two unpinned, one after the other. ``--observe-ahead N`` renders the
+observations and their contexts in a second child, N steps ahead, as ``bitesim online``
+does by default (here the default is 0, one child, as the earlier runs measured); the
+render stage is then what a step waited for its observation.
 
 ``--cpu`` (for a machine busy with other work): every stage time is process CPU time
 instead of wall time (``time.perf_counter`` is replaced by ``time.process_time`` in this
@@ -35,6 +39,7 @@ The oracle's table is the shipped dataset's if it exists, else a flat placeholde
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import statistics
@@ -80,17 +85,23 @@ def episode(args, tmp: Path):
     from manipulation.sim_process import LocalSimulator, SimulationProcess, rss_mb
 
     # As ``bitesim online`` does: Drake in a child process unless --in-process.
+    observer = None
     if args.in_process:
         simulator = LocalSimulator()
     else:
         simulator = SimulationProcess(
             trials_per_child=args.trials_per_child, spare_lead_trials=args.spare_lead
         )
-    with simulator as sim:
+        if args.observe_ahead:  # as ``bitesim online --observe-ahead N``
+            observer = SimulationProcess(
+                trials_per_child=args.trials_per_child, spare_lead_trials=args.spare_lead,
+                counts="observations",
+            )  # fmt: skip
+    with simulator as sim, observer or contextlib.nullcontext() as obs:
         ep = online.OnlineEpisode(
             config, context, OracleExpert(table), tmp / "ep", table=table,
             pretraining=pretraining, progress=lambda line: print(line, file=sys.stderr),
-            simulator=sim,
+            simulator=sim, observer=obs, observe_ahead=max(args.observe_ahead, 1),
         )  # fmt: skip
         t0 = time.monotonic()
         ep.start()
@@ -98,8 +109,13 @@ def episode(args, tmp: Path):
         t_setup = time.monotonic() - t0
         t0, c0 = time.monotonic(), time.process_time()
 
-        def sample() -> tuple[float, float]:  # (this process, the simulating child or 0)
-            return rss_mb(), 0.0 if args.in_process else sim.rss_mb()
+        def sample() -> tuple[float, float, float]:
+            """(this process, the simulating child or 0, the observing child or 0)"""
+            return (
+                rss_mb(),
+                0.0 if args.in_process else sim.rss_mb(),
+                0.0 if obs is None else obs.rss_mb(),
+            )
 
         rss, kept = [sample()], [sim.kept_stations()]
         args.spare_mb = 0.0
@@ -117,11 +133,12 @@ def episode(args, tmp: Path):
 def memory_lines(rss: list[tuple[float, float]], kept: list[int]) -> list[str]:
     """RSS after setup (the episode's stations are built then), after the first 10 steps
     (torch's kernels loaded), at the end; the growth over the episode and after step 10. The
-    total is this process plus the simulating child (0 with --in-process), both rows given."""
-    total = [a + b for a, b in rss]
+    total is this process plus the simulating child (0 with --in-process) plus the observing
+    child (0 without --observe-ahead), each row given."""
+    total = [sum(r) for r in rss]
     n = len(total) - 1
     warm = total[min(10, n)]
-    lines = [f"RSS (this process + the simulating child): {total[0]:.0f} MB after setup, "
+    lines = [f"RSS (this process + the child processes): {total[0]:.0f} MB after setup, "
              f"{warm:.0f} MB after step {min(10, n)}, {total[-1]:.0f} MB after step {n}; "
              f"growth over the {n} steps: **{total[-1] - total[0]:+.0f} MB**; after step 10: "
              f"{total[-1] - warm:+.0f} MB ({(total[-1] - warm) / max(n - 10, 1):+.3f} MB/step); "
@@ -132,6 +149,10 @@ def memory_lines(rss: list[tuple[float, float]], kept: list[int]) -> list[str]:
     lines.append("| RSS MB, total | " + " | ".join(f"{total[k]:.0f}" for k in marks) + " |")
     lines.append("| this process | " + " | ".join(f"{rss[k][0]:.0f}" for k in marks) + " |")
     lines.append("| the child | " + " | ".join(f"{rss[k][1]:.0f}" for k in marks) + " |")
+    if any(r[2] for r in rss):
+        lines.append(
+            "| the observing child | " + " | ".join(f"{rss[k][2]:.0f}" for k in marks) + " |"
+        )
     lines.append("| kept stations | " + " | ".join(str(kept[k]) for k in marks) + " |")
     return lines
 
@@ -165,7 +186,17 @@ def main() -> None:
         metavar="N",
         help="start each replacement child N trials before it is due (0: at the swap)",
     )
+    ap.add_argument(
+        "--observe-ahead",
+        type=int,
+        default=0,
+        metavar="N",
+        help="render the observations in a second child, N steps ahead (bitesim online's "
+        "option; default here 0: one child, so that earlier runs compare)",
+    )
     args = ap.parse_args()
+    if args.observe_ahead and args.in_process:
+        ap.error("--observe-ahead needs the child processes (not --in-process)")
     if args.cpu:
         time.perf_counter = time.process_time  # every stage timer of this process
     with tempfile.TemporaryDirectory() as tmp:

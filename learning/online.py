@@ -106,7 +106,7 @@ from learning.online_step import StepRecord
 from learning.workload import Workload
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
-from manipulation.sim_process import LocalSimulator
+from manipulation.sim_process import LocalSimulator, result_of
 
 # The online loop's public names, including those of its parts (config and plan, checkpoint
 # file, presentation), so ``learning.online`` is the one module to import.
@@ -133,7 +133,11 @@ class OnlineEpisode:
     ``progress(line)`` receives the live progress lines (default: print); ``simulator``
     renders and simulates (default: in this process; ``bitesim online`` passes a started
     :class:`~manipulation.sim_process.SimulationProcess`, which keeps Drake's memory apart
-    from the learner's).
+    from the learner's). ``observer`` (optional, a second started simulator) renders the
+    observations and their contexts instead, ``observe_ahead`` planned steps ahead of the
+    step that needs them (the plan fixes every step's piece, so they do not depend on the
+    decisions), while ``simulator`` runs the trials: on two cores the render and the
+    network then overlap the trial. Steps are the same bit for bit either way.
     """
 
     def __init__(
@@ -147,6 +151,8 @@ class OnlineEpisode:
         replay_dir: str | Path | None = None,
         progress: Callable[[str], None] | None = None,
         simulator: LocalSimulator | None = None,
+        observer: LocalSimulator | None = None,
+        observe_ahead: int = 2,
     ):
         if config.expert != expert.name:
             raise BitesimError(f"config.expert is {config.expert!r}, the expert {expert.name!r}")
@@ -159,6 +165,11 @@ class OnlineEpisode:
         self.replay_dir = Path(replay_dir) if replay_dir is not None else None
         self.progress = progress or (lambda line: print(line, flush=True))
         self.simulator = simulator if simulator is not None else LocalSimulator()
+        if observer is not None and observe_ahead < 1:
+            raise BitesimError(f"observe_ahead: got {observe_ahead}; valid: >= 1 with an observer")
+        self.observer = observer
+        self.observe_ahead = observe_ahead
+        self._pending: dict[int, object] = {}  # step -> the observer's Future of its observation
         self._context_given = False
         self.plan = plan_online(config)
         self.checkpoint_path = self.out / CHECKPOINT_FILE
@@ -267,14 +278,32 @@ class OnlineEpisode:
         self._use_context()
         todo = self.plan[len(self.steps) :]
         todo = todo if max_steps is None else todo[:max_steps]
-        return self.simulator.prepare([(p.scene, p.food, p.seed) for p in todo])
+        trials = [(p.scene, p.food, p.seed) for p in todo]
+        built = self.simulator.prepare(trials)
+        if self.observer is not None:
+            built += self.observer.prepare(trials)
+        return built
 
     def _use_context(self) -> None:
-        """Give the simulator the context function once (it computes each observation's
-        context where it renders: for a simulation process, in the child)."""
+        """Give the simulator that renders (the observer, if there is one) the context
+        function once: it computes each observation's context where it renders (for a
+        simulation process, in the child)."""
         if not self._context_given:
-            self.simulator.use_context(self.context)
+            (self.observer or self.simulator).use_context(self.context)
             self._context_given = True
+
+    def _observation(self, t: int):
+        """Step t's observation: from the observer, which is kept ``observe_ahead`` planned
+        steps ahead (bounded by the episode's end), or rendered now by the simulator."""
+        p = self.plan[t]
+        if self.observer is None:
+            return self.simulator.observe_context(p.scene, p.food, p.seed)
+        last = min(t + self.observe_ahead, self.config.n_steps)
+        for k in range(t, last):
+            if k not in self._pending:
+                q = self.plan[k]
+                self._pending[k] = self.observer.submit_observe_context(q.scene, q.food, q.seed)
+        return result_of(self._pending.pop(t))
 
     @property
     def finished(self) -> bool:
@@ -288,15 +317,19 @@ class OnlineEpisode:
         times = dict.fromkeys(STAGES, 0.0)
         tic = _now()
         self._use_context()
-        seen = self.simulator.observe_context(p.scene, p.food, p.seed)
+        seen = self._observation(p.t)
         rgb = seen.rgb
         x = self.scale_context(seen.context)
         image = self.out / "observations" / f"step_{p.t:03d}.png"
         write_png(image, rgb)
-        # The simulator's own times of the render and the context; the rest of the call
-        # (the transfer from a simulation process, the scaling, the PNG) counts as render.
-        times["features"] = seen.context_s
-        times["render"] = _now() - tic - seen.context_s
+        if self.observer is None:
+            # The simulator's own times of the render and the context; the rest of the call
+            # (the transfer from a simulation process, the scaling, the PNG) counts as render.
+            times["features"] = seen.context_s
+            times["render"] = _now() - tic - seen.context_s
+        else:
+            # Rendered ahead: what the step waited for (its context included) is the render.
+            times["render"] = _now() - tic
 
         tic = _now()
         info = StepInfo(

@@ -21,6 +21,9 @@ from learning.shipped import WEIGHTS as SHIPPED_WEIGHTS
 # trials +44 MB after step 10 at ~5% of the wall time in replacements (~10 s each), every
 # 100 +52 and +68 MB at ~2.5%; the issue's bound is 50 MB.
 TRIALS_PER_CHILD = 50
+# How many steps ahead a second child renders the observations and their contexts while the
+# first simulates (docs/benchmarks.md, "The online loop: observations rendered ahead").
+OBSERVE_AHEAD = 2
 
 DEFAULT_OUT = Path("out/online")
 # Options that make up the OnlineConfig: with --resume, the stored value is used unless the
@@ -63,6 +66,7 @@ class OnlineOptions:
     force: bool = False
     trials_per_child: int = TRIALS_PER_CHILD
     spare_lead: int | None = None  # None: SimulationProcess's own default
+    observe_ahead: int | None = None  # None: OBSERVE_AHEAD, or 0 with in_process
     in_process: bool = False
 
     @classmethod
@@ -251,6 +255,7 @@ def run_online(args: OnlineOptions):
     check_input_paths(args)
     if args.resume and args.overwrite:
         raise BitesimError("--resume and --overwrite exclude each other")
+    observe_ahead(args)  # --observe-ahead with --in-process fails here, before any work
     if not args.resume:
         from dataclasses import fields as dataclass_fields
 
@@ -270,7 +275,23 @@ def run_online(args: OnlineOptions):
     return _run_online(args)
 
 
+def observe_ahead(args: OnlineOptions) -> int:
+    """How many steps ahead a second child observes (0: none); a clear error for a count
+    given with ``--in-process``, where nothing runs beside the loop."""
+    from manipulation.errors import BitesimError
+
+    if args.observe_ahead is None:
+        return 0 if args.in_process else OBSERVE_AHEAD
+    if args.in_process and args.observe_ahead > 0:
+        raise BitesimError(
+            f"--observe-ahead {args.observe_ahead} needs the child processes; with "
+            "--in-process everything runs in this process (valid there: 0)"
+        )
+    return args.observe_ahead
+
+
 def _run_online(args: OnlineOptions):
+    import contextlib
     import shutil
 
     from learning import online
@@ -323,12 +344,18 @@ def _run_online(args: OnlineOptions):
             checkpoint.unlink()
             shutil.rmtree(args.out / "observations", ignore_errors=True)
         # Drake in a child process of its own unless asked otherwise (sim_process.py).
+        ahead = observe_ahead(args)
+        observer = None
         if args.in_process:
             simulator = LocalSimulator()
         else:
             lead = {} if args.spare_lead is None else {"spare_lead_trials": args.spare_lead}
             simulator = SimulationProcess(trials_per_child=args.trials_per_child, **lead)
-        with simulator:
+            if ahead:
+                observer = SimulationProcess(
+                    trials_per_child=args.trials_per_child, counts="observations", **lead
+                )
+        with simulator, observer or contextlib.nullcontext():
             episode = online.OnlineEpisode(
                 config,
                 context,
@@ -338,6 +365,8 @@ def _run_online(args: OnlineOptions):
                 pretraining=pretraining,
                 replay_dir=args.replay,
                 simulator=simulator,
+                observer=observer,
+                observe_ahead=max(ahead, 1),
             )
             result = episode.run(resume=args.resume, max_steps=args.max_steps)
     if not result.finished:

@@ -65,6 +65,7 @@ def _start_child(parent_pid: int) -> None:
     exit_with_parent(parent_pid)
 
 
+COUNTS = ("trials", "observations")  # what SimulationProcess's trials_per_child counts
 SPARE_LEAD_TRIALS = 5  # ~15 s at the online loop's ~3 s a step: a replacement takes ~10 s
 
 ContextFunction = Callable[[np.ndarray, np.ndarray, str], np.ndarray]
@@ -129,7 +130,7 @@ def _observe_in_child(scene: str, food: str, seed: int) -> Observation:
     return observe_with(_CHILD_CONTEXT, scene, food, seed)
 
 
-def _result(future: Future):
+def result_of(future: Future):
     """A child's answer; a child that died is one clear :class:`BitesimError`."""
     try:
         return future.result()
@@ -182,6 +183,15 @@ class LocalSimulator:
         """The trial's pre-grasp observation with its context (:meth:`use_context` first)."""
         return observe_with(self._context, scene, food, seed)
 
+    def submit_observe_context(self, scene: str, food: str, seed: int) -> Future:
+        """:meth:`observe_context` as a Future (here: done when it returns)."""
+        future: Future = Future()
+        try:
+            future.set_result(self.observe_context(scene, food, seed))
+        except Exception as err:  # the caller's result() raises it, as a child's would
+            future.set_exception(err)
+        return future
+
     def trial(self, scene: str, food: str, action: str, seed: int):
         """Plan and simulate ``action`` on the trial's piece, on the camera station that
         rendered its observation (one piece loaded per step); its TrialRecord."""
@@ -210,6 +220,10 @@ class SimulationProcess(LocalSimulator):
     gets ready (imports, the context function, the prepared stations: ~10 s) beside the
     child that is still working, on the core the waiting loop leaves idle; at the swap the
     loop waits only for what is left of it. 0 starts it at the swap.
+
+    ``counts``: what ``trials_per_child`` and ``spare_lead_trials`` count, ``"trials"`` or
+    ``"observations"`` (a process that only observes, ahead of a loop's steps: observations
+    submitted before a replacement finish in the child that took them).
     """
 
     def __init__(
@@ -217,7 +231,10 @@ class SimulationProcess(LocalSimulator):
         start_method: str = "forkserver",
         trials_per_child: int | None = None,
         spare_lead_trials: int = SPARE_LEAD_TRIALS,
+        counts: str = "trials",
     ):
+        if counts not in COUNTS:
+            raise BitesimError(f"counts: got {counts!r}; valid: {', '.join(COUNTS)}")
         if trials_per_child is not None and trials_per_child < 1:
             raise BitesimError(f"trials_per_child: got {trials_per_child}; valid: >= 1 or None")
         if spare_lead_trials < 0:
@@ -225,11 +242,12 @@ class SimulationProcess(LocalSimulator):
         self.start_method = start_method if sys.platform != "win32" else "spawn"
         self.trials_per_child = trials_per_child
         self.spare_lead_trials = spare_lead_trials
+        self.counts = counts
         self.children_started = 0
         self._executor: ProcessPoolExecutor | None = None
         self._pid: int | None = None
         self._spare: _Spare | None = None
-        self._trials_done = 0
+        self._done = 0
         self._prepared: list[tuple[str, str, int]] = []
         self._context = None
 
@@ -259,18 +277,26 @@ class SimulationProcess(LocalSimulator):
 
     def _start(self) -> None:
         self._executor, pid = self._launch()
-        self._pid = _result(pid)
+        self._pid = result_of(pid)
         self._started()
 
     def _started(self) -> None:
         self.children_started += 1
-        self._trials_done = 0
+        self._done = 0
         self._start_spare_if_due()
 
-    def _stop(self) -> None:
+    def _stop(self, cancel: bool = True) -> None:
+        """End the child; ``cancel``: drop the work it has not started (else it finishes it,
+        and its futures keep their results)."""
         if self._executor is not None:
-            self._executor.shutdown(wait=True, cancel_futures=True)
+            self._executor.shutdown(wait=True, cancel_futures=cancel)
             self._executor = None
+
+    def _count(self, unit: str) -> None:
+        """One more ``unit`` of work ("trials" or "observations") sent to the child."""
+        if unit == self.counts:
+            self._done += 1
+            self._start_spare_if_due()
 
     def _start_spare_if_due(self) -> None:
         """Start the replacement child once the current one is ``spare_lead_trials`` trials
@@ -280,7 +306,7 @@ class SimulationProcess(LocalSimulator):
             return
         if self._spare is not None:
             return
-        if self._trials_done >= self.trials_per_child - self.spare_lead_trials:
+        if self._done >= self.trials_per_child - self.spare_lead_trials:
             self._launch_spare()
 
     def _launch_spare(self) -> None:
@@ -296,7 +322,7 @@ class SimulationProcess(LocalSimulator):
     @property
     def spare_pid(self) -> int | None:
         """The replacement child's process id while it gets ready (None when there is none)."""
-        return None if self._spare is None else _result(self._spare.pid)
+        return None if self._spare is None else result_of(self._spare.pid)
 
     def _stop_spare(self) -> None:
         """End the spare without waiting for its work (leaving, nothing it builds is needed)."""
@@ -310,16 +336,16 @@ class SimulationProcess(LocalSimulator):
     def _renew_if_due(self) -> None:
         """Replace the child once it has run ``trials_per_child`` trials: by the spare (once
         it is ready), or by a child started now."""
-        if self.trials_per_child is None or self._trials_done < self.trials_per_child:
+        if self.trials_per_child is None or self._done < self.trials_per_child:
             return
-        self._stop()
+        self._stop(cancel=False)
         if self._spare is None:  # no lead: started at the swap
             self._launch_spare()
         spare, self._spare = self._spare, None
         self._executor = spare.executor
-        self._pid = _result(spare.pid)
+        self._pid = result_of(spare.pid)
         for future in spare.pending:
-            _result(future)
+            result_of(future)
         self._started()
 
     @property
@@ -327,10 +353,18 @@ class SimulationProcess(LocalSimulator):
         """The child's process id (None before entry)."""
         return self._pid
 
-    def _call(self, fn, *args, **kwargs):
+    def _submit(self, fn, *args, **kwargs) -> Future:
         if self._executor is None:
             raise BitesimError("the simulation process is not running (use it in a with block)")
-        return _result(self._executor.submit(fn, *args, **kwargs))
+        try:
+            return self._executor.submit(fn, *args, **kwargs)
+        except BrokenProcessPool:
+            future: Future = Future()
+            future.set_exception(BrokenProcessPool("the child is gone"))
+            return future
+
+    def _call(self, fn, *args, **kwargs):
+        return result_of(self._submit(fn, *args, **kwargs))
 
     def prepare(self, trials: list[tuple[str, str, int]]) -> int:
         trials = list(trials)
@@ -353,13 +387,19 @@ class SimulationProcess(LocalSimulator):
             self._spare.send(_install_context, context)
 
     def observe_context(self, scene: str, food: str, seed: int) -> Observation:
+        return result_of(self.submit_observe_context(scene, food, seed))
+
+    def submit_observe_context(self, scene: str, food: str, seed: int) -> Future:
+        """Start the observation and its context in the child, without waiting: its Future
+        (``result()`` raises what :meth:`observe_context` would)."""
         self._renew_if_due()
-        return self._call(_observe_in_child, scene, food, seed)
+        future = self._submit(_observe_in_child, scene, food, seed)
+        self._count("observations")
+        return future
 
     def trial(self, scene: str, food: str, action: str, seed: int):
         record = self._call(run_trial, scene, food, action, seed, camera=CameraConfig())
-        self._trials_done += 1
-        self._start_spare_if_due()
+        self._count("trials")
         return record
 
     def kept_stations(self) -> int:

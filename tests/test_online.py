@@ -246,6 +246,38 @@ def test_resume_after_sigkill_is_bit_identical(tmp_path, uninterrupted, table_fi
     assert (out / "summary.json").read_text() == (whole_out / "summary.json").read_text()
 
 
+def test_observations_rendered_ahead_give_the_same_episode(tmp_path, uninterrupted, table_file):
+    """A second child renders the observations 3 steps ahead (as ``bitesim online`` does)
+    and is replaced after 3 of them, with two still in flight: the same steps bit for bit."""
+    _, whole = uninterrupted
+    table = load_success_table(table_file)
+    with SimulationProcess(trials_per_child=3, spare_lead_trials=1, counts="observations") as obs:
+        episode = online.OnlineEpisode(
+            tiny_config(), PixelContext(), OracleExpert(table), tmp_path, table=table,
+            progress=lambda s: 0, observer=obs, observe_ahead=3,
+        )  # fmt: skip
+        result = episode.run()
+        assert obs.children_started == 2
+    assert _strip(result.steps) == _strip(whole.steps)
+    assert np.array_equal(result.contexts, whole.contexts)
+    with pytest.raises(BitesimError, match="observe_ahead: got 0; valid: >= 1"):
+        online.OnlineEpisode(
+            tiny_config(), PixelContext(), OracleExpert(table), tmp_path / "x", observer=obs,
+            observe_ahead=0,
+        )  # fmt: skip
+
+
+def test_observe_ahead_needs_the_child_processes(tmp_path, table_file, capsys):
+    from learning.cli import main
+
+    args = ["online", "--success-table", str(table_file), "--context", "pixels", "--pretrain",
+            "none", "--out", str(tmp_path / "o"), "--in-process"]  # fmt: skip
+    assert main([*args, "--observe-ahead", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "--observe-ahead 2" in err and "valid there: 0" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
 def test_resume_refuses_another_episode(tmp_path, uninterrupted, table_file):
     from learning.cli import main
 

@@ -102,6 +102,18 @@ def test_trials_per_child_must_be_positive():
         SimulationProcess(trials_per_child=2, spare_lead_trials=-1)
 
 
+def test_what_a_child_counts_is_trials_or_observations():
+    with pytest.raises(BitesimError, match="counts: got 'steps'; valid: trials, observations"):
+        SimulationProcess(counts="steps")
+
+
+def test_a_local_observation_as_a_future_carries_its_error():
+    future = LocalSimulator().submit_observe_context("isolated", "apple", 0)
+    assert future.done()
+    with pytest.raises(BitesimError, match="no context function"):
+        future.result()
+
+
 def test_the_spare_child_starts_its_lead_before_the_swap_or_at_it():
     """With a lead of 1 of 2 trials the spare starts after the first trial; with 0, a
     replacement is started at the swap. Either serves the same observation."""

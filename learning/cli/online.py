@@ -17,7 +17,7 @@ from pathlib import Path
 
 from learning.bandits.registry import methods
 from learning.cli import options
-from learning.online_run import DEFAULT_OUT, TRIALS_PER_CHILD
+from learning.online_run import DEFAULT_OUT, OBSERVE_AHEAD, TRIALS_PER_CHILD
 from learning.shipped import CONTEXTS as SHIPPED_CONTEXTS
 from learning.shipped import DATASET_DIR as SHIPPED_DATASET_DIR
 from learning.shipped import TRIALS as SHIPPED_TRIALS
@@ -89,11 +89,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "one (no wait at the swap, twice the child's memory for those trials; 0: start it "
         "at the swap) (default 5, manipulation.sim_process.SPARE_LEAD_TRIALS)",
     )
+    o.add_argument(
+        "--observe-ahead",
+        type=options.integer(0),
+        default=None,
+        metavar="N",
+        help="render the observations and their contexts in a second child process, N "
+        "steps ahead of the step that needs them, while the first simulates (same steps bit "
+        "for bit; a second child's memory; 0: one child renders and simulates) (default "
+        f"{OBSERVE_AHEAD})",
+    )
     options.add_flag(
         o,
         "--in-process",
         "render and simulate in this process, not in a child "
-        "process of their own (Drake's memory then shares the learner's heap)",
+        "process of their own (Drake's memory then shares the learner's heap; no "
+        "--observe-ahead)",
     )
     o.add_argument(
         "--max-steps",
