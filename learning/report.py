@@ -18,7 +18,7 @@ is the ``--json`` content, ``{food: {action: rate}}``.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -128,8 +128,9 @@ class Split:
     """The D_p / D_v food split of ``BanditDataset.split`` (``error``: why there is none)."""
 
     pretrain: tuple[str, ...]  # D_p: best pitch TA or TV
-    validation: tuple[str, ...]  # D_v: best pitch VS
+    validation: tuple[str, ...]  # D_v: best pitch VS, a tie with VS included
     error: str | None = None
+    tied: dict[str, str] = field(default_factory=dict)  # food -> "VS/TV" etc., ties only
 
 
 def split_foods(trials: pd.DataFrame) -> Split:
@@ -142,7 +143,9 @@ def split_foods(trials: pd.DataFrame) -> Split:
         dp, dv = data.split()
     except BitesimError as err:
         return Split((), (), str(err))
-    return Split(tuple(data.food_names[f] for f in dp), tuple(data.food_names[f] for f in dv))
+    names = data.food_names
+    tied = {names[f]: "/".join(ps) for f, ps in enumerate(data.pitches_at_best()) if len(ps) > 1}
+    return Split(tuple(names[f] for f in dp), tuple(names[f] for f in dv), tied=tied)
 
 
 @dataclass(frozen=True)
@@ -273,9 +276,14 @@ def _split_lines(report: Report) -> list[str]:
     s = report.split
     if s.error:
         return [f"  no D_p/D_v split: {s.error}"]
+
+    def names(foods) -> str:
+        return ", ".join(f + (f" ({s.tied[f]})" if f in s.tied else "") for f in foods)
+
     return [
-        f"  D_p (best pitch TA or TV, pretraining): {', '.join(s.pretrain) or '(none)'}",
-        f"  D_v (best pitch VS, validation):        {', '.join(s.validation)}",
+        f"  D_p (best pitch TA or TV, pretraining): {names(s.pretrain) or '(none)'}",
+        f"  D_v (best pitch VS, a tie with VS included, validation): {names(s.validation)}",
+        "  (in brackets: the pitches that tie for a food's best rate)",
     ]
 
 

@@ -217,3 +217,15 @@ def test_cli_missing_dataset_is_a_one_line_error(tmp_path, capsys, monkeypatch):
 def test_shipped_dataset_is_resolved_from_the_repository_not_the_cwd():
     assert report.SHIPPED_DATASET.is_absolute()
     assert report.SHIPPED_DATASET.parent.parent == report.Path(report.__file__).parents[1]
+
+
+def test_the_split_marks_the_foods_whose_best_rate_pitches_tie():
+    wins = {"tied": {"VS-0": 6, "TA-90": 6}, "ta": {"TA-0": 6}, "vs": {"VS-90": 6}}
+    rows = [
+        {"food": f, "scene": "isolated", "action": a, "success": i < w.get(a, 0),
+         "reason": "success" if i < w.get(a, 0) else "tore_off"}
+        for f, w in wins.items() for a in ACTIONS for i in range(10)
+    ]  # fmt: skip
+    split = report.split_foods(pd.DataFrame(rows))
+    assert split.pretrain == ("ta",) and set(split.validation) == {"tied", "vs"}
+    assert split.tied == {"tied": "VS/TA"}
