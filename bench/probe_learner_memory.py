@@ -38,7 +38,7 @@ class StandInSimulator:
         self.observations = observations
         self.rng = np.random.default_rng(0)
 
-    def prepare(self, trials) -> int:
+    def prepare(self, trials, render=True) -> int:
         return 0
 
     def observe(self, scene, food, seed):

@@ -279,7 +279,8 @@ class OnlineEpisode:
         todo = self.plan[len(self.steps) :]
         todo = todo if max_steps is None else todo[:max_steps]
         trials = [(p.scene, p.food, p.seed) for p in todo]
-        built = self.simulator.prepare(trials)
+        # With an observer the simulator only runs trials: its stations are not rendered on.
+        built = self.simulator.prepare(trials, render=self.observer is None)
         if self.observer is not None:
             built += self.observer.prepare(trials)
         return built

@@ -92,13 +92,16 @@ def observe_with(context: ContextFunction | None, scene: str, food: str, seed: i
     return Observation(rgb, x, toc - tic, time.perf_counter() - toc)
 
 
-def prepare_with(context: ContextFunction | None, trials: list[tuple[str, str, int]]) -> int:
+def prepare_with(
+    context: ContextFunction | None, trials: list[tuple[str, str, int]], render: bool = True
+) -> int:
     """Build (and render once on) the kept stations the (scene, food, seed) trials need
     (:func:`manipulation.trial_setup.prepare_stations`), then pass the first trial's
     observation through ``context`` once, so that its first allocations (torch's, for a
     network) are taken here too, not in the loop; the loop's steps are the same bit for
-    bit. Returns how many stations were built."""
-    built = prepare_stations(list(trials))
+    bit. ``render=False``: the stations are not rendered on (a process that only runs
+    trials). Returns how many stations were built."""
+    built = prepare_stations(list(trials), render=render)
     if context is not None and trials:
         observe_with(context, *trials[0])
     return built
@@ -122,8 +125,8 @@ def _install_context(context: ContextFunction) -> None:
     _CHILD_CONTEXT = _loaded(context)
 
 
-def _prepare_in_child(trials: list[tuple[str, str, int]]) -> int:
-    return prepare_with(_CHILD_CONTEXT, trials)
+def _prepare_in_child(trials: list[tuple[str, str, int]], render: bool = True) -> int:
+    return prepare_with(_CHILD_CONTEXT, trials, render)
 
 
 def _observe_in_child(scene: str, food: str, seed: int) -> Observation:
@@ -165,11 +168,11 @@ class LocalSimulator:
     def __exit__(self, *exc) -> None:
         pass
 
-    def prepare(self, trials: list[tuple[str, str, int]]) -> int:
-        """Build (and render once on) the kept stations the (scene, food, seed) trials need,
-        and warm the context function on the first (:func:`prepare_with`); returns how many
-        stations were built."""
-        return prepare_with(self._context, list(trials))
+    def prepare(self, trials: list[tuple[str, str, int]], render: bool = True) -> int:
+        """Build (and, with ``render``, render once on) the kept stations the (scene, food,
+        seed) trials need, and warm the context function on the first (:func:`prepare_with`);
+        returns how many stations were built."""
+        return prepare_with(self._context, list(trials), render)
 
     def observe(self, scene: str, food: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
         """The trial's pre-grasp (rgb, depth) observation."""
@@ -249,6 +252,7 @@ class SimulationProcess(LocalSimulator):
         self._spare: _Spare | None = None
         self._done = 0
         self._prepared: list[tuple[str, str, int]] = []
+        self._prepared_render = True
         self._context = None
 
     def __enter__(self) -> SimulationProcess:
@@ -317,7 +321,7 @@ class SimulationProcess(LocalSimulator):
         if self._context is not None:
             self._spare.send(_install_context, self._context)
         if self._prepared:
-            self._spare.send(_prepare_in_child, self._prepared)
+            self._spare.send(_prepare_in_child, self._prepared, self._prepared_render)
 
     @property
     def spare_pid(self) -> int | None:
@@ -334,8 +338,9 @@ class SimulationProcess(LocalSimulator):
         self._spare = None
 
     def _renew_if_due(self) -> None:
-        """Replace the child once it has run ``trials_per_child`` trials: by the spare (once
-        it is ready), or by a child started now."""
+        """Replace the child once it has done ``trials_per_child`` of what it counts: by the
+        spare (once it is ready), or by a child started now. Called before each observation
+        and each trial, so a trial runs in the child that rendered its observation."""
         if self.trials_per_child is None or self._done < self.trials_per_child:
             return
         self._stop(cancel=False)
@@ -366,12 +371,13 @@ class SimulationProcess(LocalSimulator):
     def _call(self, fn, *args, **kwargs):
         return result_of(self._submit(fn, *args, **kwargs))
 
-    def prepare(self, trials: list[tuple[str, str, int]]) -> int:
+    def prepare(self, trials: list[tuple[str, str, int]], render: bool = True) -> int:
         trials = list(trials)
-        built = self._call(_prepare_in_child, trials)
-        self._prepared = trials  # only what the working child accepted: replacements redo it
+        built = self._call(_prepare_in_child, trials, render)
+        # Only what the working child accepted: replacements redo it.
+        self._prepared, self._prepared_render = trials, render
         if self._spare is not None:
-            self._spare.send(_prepare_in_child, trials)
+            self._spare.send(_prepare_in_child, trials, render)
         return built
 
     def observe(self, scene: str, food: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -398,6 +404,7 @@ class SimulationProcess(LocalSimulator):
         return future
 
     def trial(self, scene: str, food: str, action: str, seed: int):
+        self._renew_if_due()  # a child that only simulates (an observer beside it) renews here
         record = self._call(run_trial, scene, food, action, seed, camera=CameraConfig())
         self._count("trials")
         return record

@@ -93,7 +93,7 @@ def observe(station: Station) -> tuple[np.ndarray, np.ndarray]:
     return render_rgbd(station, context)
 
 
-def prepare_stations(trials, camera=None) -> int:
+def prepare_stations(trials, camera=None, render: bool = True) -> int:
     """Build now, and render once, the kept camera station of every kind the ``trials``
     ((scene, food, seed) triples) will need: the stations ``execute.render_observation`` and
     ``execute.run_trial(..., camera=camera)`` then load each piece into. A loop over the
@@ -101,7 +101,8 @@ def prepare_stations(trials, camera=None) -> int:
     for the first time (the render engine's buffers: ~20 MB each, ~100 MB for the first).
     Trials and observations are the same bit for bit whichever piece a station was built
     with and whatever it rendered before (tests/test_warm.py, tests/test_online.py).
-    Returns how many stations were built."""
+    ``render=False`` builds them without the render (a process that only runs trials on them
+    needs no render buffers). Returns how many stations were built."""
     options = StationOptions(camera=camera or CameraConfig())
     built = 0
     first = {}
@@ -110,7 +111,9 @@ def prepare_stations(trials, camera=None) -> int:
     for (scene, food), seed in first.items():
         setup = setup_trial(scene, food, seed)
         if not warm.is_kept(setup.scene, setup.piece, options):
-            observe(station_for(setup, options))
+            station = station_for(setup, options)
+            if render:
+                observe(station)
             built += 1
     return built
 

@@ -132,6 +132,18 @@ def test_the_spare_child_starts_its_lead_before_the_swap_or_at_it():
             assert np.array_equal(rgb, local[0]) and np.array_equal(depth, local[1], equal_nan=True)
 
 
+def test_a_child_that_only_simulates_is_replaced_before_its_next_trial():
+    """Beside an observer, the simulating child never observes: it is replaced when a trial
+    finds it due, and the trial is the same there."""
+    local = _without_clocks(LocalSimulator().trial("isolated", "apple", "VS-0", 0))
+    with SimulationProcess(trials_per_child=1, spare_lead_trials=0) as sim:
+        sim.trial("isolated", "apple", "VS-0", 0)
+        assert sim.children_started == 1
+        record = sim.trial("isolated", "apple", "VS-0", 0)
+        assert sim.children_started == 2
+    assert _without_clocks(record) == local
+
+
 def test_a_project_error_in_the_child_reaches_the_caller_as_itself(child):
     with pytest.raises(ConfigError, match="food: got 'bananas'; valid: one of: apple"):
         child.observe("wall", "bananas", 0)
