@@ -22,8 +22,11 @@ from learning.shipped import WEIGHTS as SHIPPED_WEIGHTS
 # 100 +52 and +68 MB at ~2.5%; the issue's bound is 50 MB.
 TRIALS_PER_CHILD = 50
 # How many steps ahead a second child renders the observations and their contexts while the
-# first simulates (docs/benchmarks.md, "The online loop: observations rendered ahead").
-OBSERVE_AHEAD = 2
+# first simulates; 0: one child does both (docs/benchmarks.md, "The online loop: observations
+# rendered ahead"). On this project's 2 vCPUs a 500-step episode ran 0.96 of the one-child
+# time with it, and grew 56 MB after step 10 against 36 MB (the bound is 50), so it is off
+# by default; 100 steps without replacements ran 0.87 of the one-child time.
+OBSERVE_AHEAD = 0
 
 DEFAULT_OUT = Path("out/online")
 # Options that make up the OnlineConfig: with --resume, the stored value is used unless the

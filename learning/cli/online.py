@@ -96,8 +96,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="render the observations and their contexts in a second child process, N "
         "steps ahead of the step that needs them, while the first simulates (same steps bit "
-        "for bit; a second child's memory; 0: one child renders and simulates) (default "
-        f"{OBSERVE_AHEAD})",
+        "for bit, for a second child's memory; worth it with cores to spare) (default "
+        f"{OBSERVE_AHEAD}: one child renders and simulates)",
     )
     options.add_flag(
         o,
