@@ -60,6 +60,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import asdict
 from pathlib import Path
 
@@ -169,7 +170,7 @@ class OnlineEpisode:
             raise BitesimError(f"observe_ahead: got {observe_ahead}; valid: >= 1 with an observer")
         self.observer = observer
         self.observe_ahead = observe_ahead
-        self._pending: dict[int, object] = {}  # step -> the observer's Future of its observation
+        self._pending: dict[int, Future] = {}  # step -> the observer's Future of its observation
         self._context_given = False
         self.plan = plan_online(config)
         self.checkpoint_path = self.out / CHECKPOINT_FILE

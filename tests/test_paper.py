@@ -176,6 +176,13 @@ def test_online_defaults_are_the_evaluations_choice_on_the_shipped_dataset():
         & (tables["method"] == "LinUCB-QG")
     ]
     assert qg["setting"].iloc[0] == f"w={online.DEFAULT_W:g}"
+    decay = tables[
+        (tables["workload"] == "main")
+        & (tables["metric"] == "M_wt")
+        & (tables["w_task"] == 0.7)
+        & (tables["method"] == "Exp-Decay")
+    ]
+    assert decay["setting"].iloc[0] == f"c={online.DEFAULT_C:g}"
     tuning = pd.read_csv(ROOT / "docs" / "paper" / "tuning_shipped.csv")
     mine = tuning[tuning["kappa"] == f"{DEFAULT_READING.kappa_rule}/{DEFAULT_READING.kappa_ties}"]
     best = mine.sort_values(["r_kappa", "r_task", "alpha"], ascending=[False, False, True])

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from learning.bandits.registry import methods
 from learning.cli import options
+from learning.online_config import DEFAULT_ALPHA, DEFAULT_C, DEFAULT_W
 from learning.online_run import DEFAULT_OUT, OBSERVE_AHEAD, TRIALS_PER_CHILD
 from learning.shipped import CONTEXTS as SHIPPED_CONTEXTS
 from learning.shipped import DATASET_DIR as SHIPPED_DATASET_DIR
@@ -29,10 +30,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--method", choices=methods(), default=None,
                    help="policy (default LinUCB-QG)")  # fmt: skip
     g.add_argument("--param", type=float, default=None,
-                   help="c of Exp-Decay (default 0.2) or w of LinUCB-QG (default 10, the "
-                   "evaluation's choice; docs/paper_comparison.md)")  # fmt: skip
+                   help=f"c of Exp-Decay (default {DEFAULT_C:g}) or w of LinUCB-QG "
+                   f"(default {DEFAULT_W:g}), the evaluation's choices; "
+                   "docs/paper_comparison.md")  # fmt: skip
     g.add_argument("--alpha", type=float, default=None,
-                   help="LinUCB alpha (default 0.3, the evaluation's tuned alpha)")  # fmt: skip
+                   help=f"LinUCB alpha (default {DEFAULT_ALPHA:g}, the evaluation's tuned "
+                   "alpha)")  # fmt: skip
     g.add_argument("--w-task", type=float, default=None, help="w_task in (0, 1) (default 0.7)")
     g.add_argument("--workload", choices=("main", "delayed"), default=None,
                    help="workload model (default main)")  # fmt: skip
