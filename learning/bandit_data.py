@@ -132,15 +132,16 @@ class BanditDataset:
 
     def split(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
         """(D_p, D_v): D_v the foods on which a VS action reaches the best rate, a tie with
-        TV or TA included; D_p the foods whose best rate only TV or TA actions reach.
+        TV or TA included; D_p the foods whose best rate only TV or TA actions reach. (The
+        VS actions come first in the canonical order, so :meth:`best_pitch` gives VS on
+        such a tie.)
 
         This is the one rule that puts every food in a set and keeps a VS action out of
         D_p's optimal actions (method.md asks the two sets' optimal actions to be
         disjoint): a food on which VS ties a tilted pitch would teach the pretraining a
-        D_v-optimal action. It equals :meth:`foods_with_best_pitch` of TA and TV."""
-        tied = self.pitches_at_best()
-        pretrain = tuple(f for f, ps in enumerate(tied) if "VS" not in ps)
-        validation = tuple(f for f, ps in enumerate(tied) if "VS" in ps)
+        D_v-optimal action."""
+        pretrain = self.foods_with_best_pitch(("TA", "TV"))
+        validation = self.foods_with_best_pitch(("VS",))
         if not validation:
             raise BitesimError("no food has VS as its best pitch, so the validation set is empty")
         return pretrain, validation
