@@ -166,23 +166,14 @@ def test_bitesim_paper_writes_the_report(tmp_path, capsys, monkeypatch):
 
 
 def test_online_defaults_are_the_evaluations_choice_on_the_shipped_dataset():
-    """`bitesim online`'s default alpha and w are what `bitesim paper` chose on the shipped
-    dataset (docs/paper/tables_shipped.csv, checked in)."""
+    """`bitesim online`'s default alpha, w and c are what `bitesim paper` chose on the
+    shipped dataset (docs/paper/tables_shipped.csv, checked in)."""
     tables = pd.read_csv(ROOT / "docs" / "paper" / "tables_shipped.csv")
-    qg = tables[
-        (tables["workload"] == "main")
-        & (tables["metric"] == "M_wt")
-        & (tables["w_task"] == 0.7)
-        & (tables["method"] == "LinUCB-QG")
-    ]
-    assert qg["setting"].iloc[0] == f"w={online.DEFAULT_W:g}"
-    decay = tables[
-        (tables["workload"] == "main")
-        & (tables["metric"] == "M_wt")
-        & (tables["w_task"] == 0.7)
-        & (tables["method"] == "Exp-Decay")
-    ]
-    assert decay["setting"].iloc[0] == f"c={online.DEFAULT_C:g}"
+    chosen = tables[
+        (tables["workload"] == "main") & (tables["metric"] == "M_wt") & (tables["w_task"] == 0.7)
+    ].set_index("method")["setting"]
+    assert chosen["LinUCB-QG"] == f"w={online.DEFAULT_W:g}"
+    assert chosen["Exp-Decay"] == f"c={online.DEFAULT_C:g}"
     tuning = pd.read_csv(ROOT / "docs" / "paper" / "tuning_shipped.csv")
     mine = tuning[tuning["kappa"] == f"{DEFAULT_READING.kappa_rule}/{DEFAULT_READING.kappa_ties}"]
     best = mine.sort_values(["r_kappa", "r_task", "alpha"], ascending=[False, False, True])
