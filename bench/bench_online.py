@@ -92,16 +92,17 @@ def episode(args, tmp: Path):
         simulator = SimulationProcess(
             trials_per_child=args.trials_per_child, spare_lead_trials=args.spare_lead
         )
-        if args.observe_ahead:  # as ``bitesim online --observe-ahead N``
+        if args.observe_ahead or args.speculate:  # as ``bitesim online --observe-ahead N``
             observer = SimulationProcess(
                 trials_per_child=args.trials_per_child, spare_lead_trials=args.spare_lead,
-                counts="observations",
+                counts="trials" if args.speculate else "observations",
             )  # fmt: skip
     with simulator as sim, observer or contextlib.nullcontext() as obs:
         ep = online.OnlineEpisode(
             config, context, OracleExpert(table), tmp / "ep", table=table,
             pretraining=pretraining, progress=lambda line: print(line, file=sys.stderr),
             simulator=sim, observer=obs, observe_ahead=max(args.observe_ahead, 1),
+            speculate=args.speculate,
         )  # fmt: skip
         t0 = time.monotonic()
         ep.start()
@@ -194,7 +195,14 @@ def main() -> None:
         help="render the observations in a second child, N steps ahead (bitesim online's "
         "option; default here 0: one child, so that earlier runs compare)",
     )
+    ap.add_argument(
+        "--speculate",
+        action="store_true",
+        help="run the next step's likely trial in a second child (bitesim online's option)",
+    )
     args = ap.parse_args()
+    if args.speculate and args.in_process:
+        ap.error("--speculate needs the child processes (not --in-process)")
     if args.observe_ahead and args.in_process:
         ap.error("--observe-ahead needs the child processes (not --in-process)")
     if args.cpu:
@@ -240,6 +248,9 @@ def main() -> None:
         "station build + planning; simulate = the Drake simulation of entry, dwell, lift and "
         "hold; decide = the policy's decide + update; checkpoint = the atomic .npz write."
     )
+    if ep.speculate:
+        hits, misses = ep.speculation["hits"], ep.speculation["misses"]
+        print(f"\nSpeculative trials: {hits} of {hits + misses} guessed the step's action.")
     print("\n" + "\n".join(memory_lines(*memory)))
     if not args.in_process:
         print(

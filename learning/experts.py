@@ -171,6 +171,11 @@ class OracleExpert:
     def answer(self, query: Query) -> int:
         return self.table.best(query.food)
 
+    def likely_answer(self, food: str) -> int:
+        """The answer to a query about ``food``, known before it is asked (the online
+        loop's speculative trials use it; an expert without this method is not guessed)."""
+        return self.table.best(food)
+
 
 def parse_answer(text: str) -> int | None | str:
     """An action index, None for skip, or the string "invalid"."""

@@ -57,6 +57,7 @@ and policy state equal those of an uninterrupted run, bit for bit.
 
 from __future__ import annotations
 
+import copy
 import json
 import time
 from collections.abc import Callable
@@ -154,6 +155,7 @@ class OnlineEpisode:
         simulator: LocalSimulator | None = None,
         observer: LocalSimulator | None = None,
         observe_ahead: int = 2,
+        speculate: bool = False,
     ):
         if config.expert != expert.name:
             raise BitesimError(f"config.expert is {config.expert!r}, the expert {expert.name!r}")
@@ -171,6 +173,13 @@ class OnlineEpisode:
         self.observer = observer
         self.observe_ahead = observe_ahead
         self._pending: dict[int, Future] = {}  # step -> the observer's Future of its observation
+        if speculate and observer is None:
+            raise BitesimError("speculate: needs an observer (a second simulator) to run on")
+        self.speculate = speculate and replay_dir is None  # a replay records in this process
+        self._guess: tuple[int, int, Future, LocalSimulator] | None = None  # t, action, ...
+        self._seen: dict[int, object] = {}  # step -> its observation, taken to guess its action
+        self._busy: dict[int, list[Future]] = {}  # id(simulator) -> its unfinished work
+        self.speculation = {"hits": 0, "misses": 0}
         self._context_given = False
         self.plan = plan_online(config)
         self.checkpoint_path = self.out / CHECKPOINT_FILE
@@ -280,8 +289,9 @@ class OnlineEpisode:
         todo = self.plan[len(self.steps) :]
         todo = todo if max_steps is None else todo[:max_steps]
         trials = [(p.scene, p.food, p.seed) for p in todo]
-        # With an observer the simulator only runs trials: its stations are not rendered on.
-        built = self.simulator.prepare(trials, render=self.observer is None)
+        # With an observer the simulator only runs trials, unless it speculates (then both
+        # render and simulate): its stations are not rendered on.
+        built = self.simulator.prepare(trials, render=self.observer is None or self.speculate)
         if self.observer is not None:
             built += self.observer.prepare(trials)
         return built
@@ -291,13 +301,21 @@ class OnlineEpisode:
         function once: it computes each observation's context where it renders (for a
         simulation process, in the child)."""
         if not self._context_given:
+            if self.speculate:  # both render
+                self.simulator.use_context(self.context)
             (self.observer or self.simulator).use_context(self.context)
             self._context_given = True
 
     def _observation(self, t: int):
         """Step t's observation: from the observer, which is kept ``observe_ahead`` planned
-        steps ahead (bounded by the episode's end), or rendered now by the simulator."""
+        steps ahead (bounded by the episode's end), or rendered now by the simulator
+        (speculating: the one taken to guess its action, or rendered now by the idler)."""
         p = self.plan[t]
+        if self.speculate:
+            if t in self._seen:
+                return self._seen.pop(t)
+            return result_of(self._send(self._idler(), "submit_observe_context", p.scene,
+                                         p.food, p.seed))  # fmt: skip
         if self.observer is None:
             return self.simulator.observe_context(p.scene, p.food, p.seed)
         last = min(t + self.observe_ahead, self.config.n_steps)
@@ -306,6 +324,69 @@ class OnlineEpisode:
                 q = self.plan[k]
                 self._pending[k] = self.observer.submit_observe_context(q.scene, q.food, q.seed)
         return result_of(self._pending.pop(t))
+
+    # ------------------------------------------------------------- speculation
+    def _send(self, simulator: LocalSimulator, method: str, *args) -> Future:
+        """Submit work to ``simulator`` and note it as that simulator's until done."""
+        future = getattr(simulator, method)(*args)
+        self._busy.setdefault(id(simulator), []).append(future)
+        return future
+
+    def _load(self, simulator: LocalSimulator) -> int:
+        work = [f for f in self._busy.get(id(simulator), []) if not f.done()]
+        self._busy[id(simulator)] = work
+        return len(work)
+
+    def _idler(self, avoid: LocalSimulator | None = None) -> LocalSimulator:
+        """The simulator with the least unfinished work (not ``avoid``, when there are two)."""
+        pair = [self.simulator, self.observer]
+        if avoid is not None:
+            return pair[1] if pair[0] is avoid else pair[0]
+        return min(pair, key=self._load)
+
+    def _speculative_trial(self, t: int, action: int, queried: bool):
+        """Step t's trial with ``action``: the guess already running, if it guessed this
+        action, else started now; while it runs, the other simulator renders step t + 1 and
+        starts the trial of the action step t + 1 is likely to execute (:meth:`_guess_action`).
+        A trial's record depends only on its scene, food, action and seed, so steps are the
+        same bit for bit; a wrong guess costs only the other core's time."""
+        p = self.plan[t]
+        guess, self._guess = self._guess, None
+        if guess is not None and guess[0] == t and guess[1] == action:
+            self.speculation["hits"] += 1
+            future, runner = guess[2], guess[3]
+        else:
+            self.speculation["misses"] += guess is not None
+            runner = self._idler()
+            future = self._send(runner, "submit_trial", p.scene, p.food, ACTIONS[action], p.seed)
+        if t + 1 < self.config.n_steps:
+            other = self._idler(avoid=runner)
+            q = self.plan[t + 1]
+            seen = result_of(self._send(other, "submit_observe_context", q.scene, q.food, q.seed))
+            self._seen[t + 1] = seen
+            likely = self._guess_action(t + 1, self.scale_context(seen.context), queried)
+            spec = self._send(other, "submit_trial", q.scene, q.food, ACTIONS[likely], q.seed)
+            self._guess = (t + 1, likely, spec, other)
+        return result_of(future)
+
+    def _guess_action(self, t: int, x: np.ndarray, queried_before: bool) -> int:
+        """The action step t is likely to execute: the policy's decision on its context x
+        now, not yet updated with step t - 1's reward, at the query cost step t will see
+        (the workload after step t - 1, which ``queried_before`` or not); a query's answer
+        from an expert that knows it before it is asked (the oracle), else the robot's own
+        likely action."""
+        p = self.plan[t]
+        workload = copy.deepcopy(self.workload)
+        workload.step(queried_before)
+        info = StepInfo(t=p.t, item_index=p.item, first_trial=p.attempt == 0,
+                        query_cost=workload.query_cost())  # fmt: skip
+        choice = self.policy.likely_decision(x, info)
+        if choice != QUERY:
+            return int(choice)
+        answer = getattr(self.expert, "likely_answer", None)
+        if answer is not None:
+            return int(answer(p.food))
+        return int(self.policy.likely_decision(x))
 
     @property
     def finished(self) -> bool:
@@ -368,6 +449,8 @@ class OnlineEpisode:
 
             path = self.replay_dir / f"step_{p.t:03d}_{p.food}_{ACTIONS[action]}.html"
             record, _ = record_trial_html(path, p.scene, p.food, ACTIONS[action], p.seed)
+        elif self.speculate:
+            record = self._speculative_trial(p.t, action, queried)
         else:
             record = self.simulator.trial(p.scene, p.food, ACTIONS[action], p.seed)
         times["plan"] = record.wall_build_s + record.wall_plan_s
@@ -450,6 +533,11 @@ class OnlineEpisode:
             entry = self.step()
             ran += 1
             self.progress(self.progress_line(entry))
+        if self.speculate:
+            hits, misses = self.speculation["hits"], self.speculation["misses"]
+            self.progress(
+                f"speculative trials: {hits} of {hits + misses} guessed the step's action"
+            )
         return self.result()
 
     def result(self) -> OnlineResult:

@@ -70,6 +70,7 @@ class OnlineOptions:
     trials_per_child: int = TRIALS_PER_CHILD
     spare_lead: int | None = None  # None: SimulationProcess's own default
     observe_ahead: int | None = None  # None: OBSERVE_AHEAD, or 0 with in_process
+    speculate: bool = False
     in_process: bool = False
 
     @classmethod
@@ -283,6 +284,16 @@ def observe_ahead(args: OnlineOptions) -> int:
     given with ``--in-process``, where nothing runs beside the loop."""
     from manipulation.errors import BitesimError
 
+    if args.speculate and args.in_process:
+        raise BitesimError(
+            "--speculate needs the child processes (it runs a guessed trial in the second "
+            "one); with --in-process everything runs in this process"
+        )
+    if args.speculate and args.replay is not None:
+        raise BitesimError(
+            "--speculate cannot be combined with --replay (a replay records each trial in "
+            "this process)"
+        )
     if args.observe_ahead is None:
         return 0 if args.in_process else OBSERVE_AHEAD
     if args.in_process and args.observe_ahead > 0:
@@ -354,9 +365,11 @@ def _run_online(args: OnlineOptions):
         else:
             lead = {} if args.spare_lead is None else {"spare_lead_trials": args.spare_lead}
             simulator = SimulationProcess(trials_per_child=args.trials_per_child, **lead)
-            if ahead:
+            if ahead or args.speculate:
+                # Speculating, the second child runs trials too: it counts them as the first.
+                counts = "trials" if args.speculate else "observations"
                 observer = SimulationProcess(
-                    trials_per_child=args.trials_per_child, counts="observations", **lead
+                    trials_per_child=args.trials_per_child, counts=counts, **lead
                 )
         with simulator, observer or contextlib.nullcontext():
             episode = online.OnlineEpisode(
@@ -370,6 +383,7 @@ def _run_online(args: OnlineOptions):
                 simulator=simulator,
                 observer=observer,
                 observe_ahead=max(ahead, 1),
+                speculate=args.speculate,
             )
             result = episode.run(resume=args.resume, max_steps=args.max_steps)
     if not result.finished:

@@ -157,6 +157,17 @@ class _Spare:
         self.pending.append(self.executor.submit(fn, *args))
 
 
+def _done_future(fn, *args) -> Future:
+    """``fn(*args)`` called now, as a done Future (``result()`` raises what it raised, as a
+    child's would)."""
+    future: Future = Future()
+    try:
+        future.set_result(fn(*args))
+    except Exception as err:
+        future.set_exception(err)
+    return future
+
+
 class LocalSimulator:
     """The simulator in this process (tests, debugging, a replay that needs the stations)."""
 
@@ -188,17 +199,16 @@ class LocalSimulator:
 
     def submit_observe_context(self, scene: str, food: str, seed: int) -> Future:
         """:meth:`observe_context` as a Future (here: done when it returns)."""
-        future: Future = Future()
-        try:
-            future.set_result(self.observe_context(scene, food, seed))
-        except Exception as err:  # the caller's result() raises it, as a child's would
-            future.set_exception(err)
-        return future
+        return _done_future(self.observe_context, scene, food, seed)
 
     def trial(self, scene: str, food: str, action: str, seed: int):
         """Plan and simulate ``action`` on the trial's piece, on the camera station that
         rendered its observation (one piece loaded per step); its TrialRecord."""
         return run_trial(scene, food, action, seed, camera=CameraConfig())
+
+    def submit_trial(self, scene: str, food: str, action: str, seed: int) -> Future:
+        """:meth:`trial` as a Future (here: done when it returns)."""
+        return _done_future(self.trial, scene, food, action, seed)
 
     def kept_stations(self) -> int:
         return warm.num_kept()
@@ -404,10 +414,15 @@ class SimulationProcess(LocalSimulator):
         return future
 
     def trial(self, scene: str, food: str, action: str, seed: int):
+        return result_of(self.submit_trial(scene, food, action, seed))
+
+    def submit_trial(self, scene: str, food: str, action: str, seed: int) -> Future:
+        """Start the trial in the child, without waiting: its Future (``result()`` raises
+        what :meth:`trial` would)."""
         self._renew_if_due()  # a child that only simulates (an observer beside it) renews here
-        record = self._call(run_trial, scene, food, action, seed, camera=CameraConfig())
+        future = self._submit(run_trial, scene, food, action, seed, camera=CameraConfig())
         self._count("trials")
-        return record
+        return future
 
     def kept_stations(self) -> int:
         return self._call(warm.num_kept)

@@ -131,6 +131,15 @@ class LinUCB(Policy):
         _, _, ucb = self.ucb(x)
         return argmax_random_ties(ucb, self.rng, self.config.tie_tol)
 
+    def likely_decision(self, x: np.ndarray, step: StepInfo | None = None) -> int:
+        """What ``decide(x, step)`` (without a step: ``robot_action(x)``) would return now,
+        on a copy of the policy with a copy of its Generator (this policy's state and draws
+        are left as they are): a guess at the next decision before the last update, for the
+        online loop's speculative trials."""
+        clone = copy.copy(self)
+        clone.rng = copy.deepcopy(self.rng)
+        return clone.robot_action(x) if step is None else clone.decide(x, step)
+
     def update(self, x: np.ndarray, action: int, reward: float) -> None:
         self.model.update(x, action, reward)
 

@@ -104,6 +104,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     options.add_flag(
         o,
+        "--speculate",
+        "while a step's trial runs, a second child process renders the next step and "
+        "starts the trial of the action the policy, not yet updated, ranks first there; "
+        "the next step uses it if it takes that action (same steps bit for bit: a trial "
+        "depends only on its piece, action and seed; a wrong guess costs the second core's "
+        "time and a second child's memory)",
+    )
+    options.add_flag(
+        o,
         "--in-process",
         "render and simulate in this process, not in a child "
         "process of their own (Drake's memory then shares the learner's heap; no "
