@@ -111,11 +111,13 @@ def episode(args, tmp: Path):
         t0, c0 = time.monotonic(), time.process_time()
 
         def sample() -> tuple[float, float, float]:
-            """(this process, the simulating child or 0, the observing child or 0)"""
+            """(this process, the simulating child or 0, the observing child or 0), read
+            from /proc: asking a child would wait for the work it has queued (a speculative
+            trial) and so change what is measured."""
             return (
                 rss_mb(),
-                0.0 if args.in_process else sim.rss_mb(),
-                0.0 if obs is None else obs.rss_mb(),
+                0.0 if args.in_process else rss_mb(sim.pid),
+                0.0 if obs is None else rss_mb(obs.pid),
             )
 
         rss, kept = [sample()], [sim.kept_stations()]
@@ -123,11 +125,13 @@ def episode(args, tmp: Path):
         while not ep.finished:
             ep.progress(ep.progress_line(ep.step()))
             rss.append(sample())
-            kept.append(sim.kept_stations())
+            kept.append(kept[-1])  # asked of the child once more at the end (see sample)
             spare = getattr(sim, "spare_pid", None)  # the replacement getting ready, if any
             args.spare_mb = max(args.spare_mb, rss_mb(spare) if spare else 0.0)
         wall, cpu = time.monotonic() - t0, time.process_time() - c0
+        kept[-1] = sim.kept_stations()
         args.children = getattr(sim, "children_started", 0)
+        args.observers = getattr(obs, "children_started", 0)
     return ep, wall, cpu, t_setup, context.name, pre_note, table_note, (rss, kept)
 
 
@@ -154,7 +158,9 @@ def memory_lines(rss: list[tuple[float, float]], kept: list[int]) -> list[str]:
         lines.append(
             "| the observing child | " + " | ".join(f"{rss[k][2]:.0f}" for k in marks) + " |"
         )
-    lines.append("| kept stations | " + " | ".join(str(kept[k]) for k in marks) + " |")
+    lines.append(
+        f"\nKept stations in the simulating child: {kept[0]} after setup, {kept[-1]} at the end."
+    )
     return lines
 
 
@@ -254,7 +260,8 @@ def main() -> None:
     print("\n" + "\n".join(memory_lines(*memory)))
     if not args.in_process:
         print(
-            f"\nSimulating children started: {args.children} (trials per child: "
+            f"\nSimulating children started: {args.children}, observing ones: "
+            f"{args.observers} (trials per child: "
             f"{args.trials_per_child or 'all'}; each replacement started "
             f"{args.spare_lead} trials ahead). The slowest render stages (a replacement is "
             "waited for there): "

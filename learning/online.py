@@ -22,8 +22,13 @@ consecutive steps. At every step:
    ``bitesim online`` is a child process of its own: :mod:`manipulation.sim_process`); the physics'
    success label is the reward, the policy updates the executed action's arm with it, and
    the workload state advances (a query raises it, a skipped one too: the person was asked);
-6. **checkpoint** - the policy's matrices and Generator state, the workload, the step
-   counter and the log so far are written atomically (one ``.npz``, tmp + ``os.replace``).
+6. **checkpoint** - the step's context is appended to ``contexts.f64``, then the policy's
+   Generator state, the workload, the step counter and the log so far are written
+   atomically (one ``.npz``, tmp + ``os.replace``; :mod:`learning.online_checkpoint`).
+
+With ``speculate`` (``bitesim online --speculate``), while step t's trial runs, the second
+simulator renders step t + 1 and starts the trial of the action step t + 1 is likely to
+execute; step t + 1 takes that record if it executes that action, else runs its own.
 
 Decisions (method.md leaves them open; they follow :mod:`learning.environment`):
 
@@ -50,9 +55,10 @@ Decisions (method.md leaves them open; they follow :mod:`learning.environment`):
   w * c_CL(t) it was compared with (``gap``, ``threshold``; NaN for the other methods).
 
 Resuming (``resume=True``) reads the checkpoint, checks that the configuration and the
-resources (context function, pretraining data, success table) are the same, restores the
-policy, the workload and the log, and continues with the next step: the final log, metrics
-and policy state equal those of an uninterrupted run, bit for bit.
+resources (context function, pretraining data, success table) are the same, rebuilds the
+pretrained policy and replays the logged updates, restores its Generator, the workload and
+the log, and continues with the next step: the final log, metrics and policy state equal
+those of an uninterrupted run, bit for bit.
 """
 
 from __future__ import annotations
@@ -80,6 +86,7 @@ from learning.online_checkpoint import (
     CHECKPOINT_VERSION,
     atomic_savez,
     read_checkpoint,
+    write_context,
 )
 from learning.online_config import (
     DEFAULT_ALPHA,
@@ -180,6 +187,7 @@ class OnlineEpisode:
         self._seen: dict[int, object] = {}  # step -> its observation, taken to guess its action
         self._busy: dict[int, list[Future]] = {}  # id(simulator) -> its unfinished work
         self.speculation = {"hits": 0, "misses": 0}
+        self._last_step = self.config.n_steps  # the end of this run (a guess goes no further)
         self._context_given = False
         self.plan = plan_online(config)
         self.checkpoint_path = self.out / CHECKPOINT_FILE
@@ -232,10 +240,6 @@ class OnlineEpisode:
                     f"{self.checkpoint_path}: made with other {', '.join(diff)} "
                     "(context function, pretraining data or success table)"
                 )
-            self.policy = build_policy(self.config, self.context.dim, self.pretraining, fit=False)
-            self.policy.load_state_dict(
-                {k[len("policy/") :]: v for k, v in arrays.items() if k.startswith("policy/")}
-            )
             self.workload.v = float(meta["workload_v"])
             self.steps = [StepRecord.from_dict(d) for d in meta["steps"]]
             stored = arrays["contexts"]
@@ -245,6 +249,12 @@ class OnlineEpisode:
                 or len(self.steps) > self.config.n_steps
             ):
                 raise BitesimError(f"{self.checkpoint_path}: inconsistent checkpoint")
+            # The policy as it was: pretrained afresh, then the logged updates in order (the
+            # same arithmetic on the same numbers), then its Generator's stored state.
+            self.policy = build_policy(self.config, self.context.dim, self.pretraining)
+            for step, x in zip(self.steps, stored, strict=True):
+                self.policy.update(x, step.executed, float(step.success))
+            self.policy.rng.bit_generator.state = meta["rng"]
             self._context_rows[: len(stored)] = stored
             self._n_contexts = len(stored)
             return
@@ -263,16 +273,13 @@ class OnlineEpisode:
             "t": len(self.steps),
             "n_steps": self.config.n_steps,
             "workload_v": self.workload.v,
+            "rng": self.policy.rng.bit_generator.state,
             "steps": [s.to_dict() for s in self.steps],
         }
-        # Views, written at once: copies would allocate and free several MB every step (the
-        # policy and its checkpoint alone grew 73 MB over 500 steps with copies, 13 MB with
-        # views; docs/benchmarks.md, "The online loop's memory, piece by piece").
-        arrays = {f"policy/{k}": v for k, v in self.policy.state_dict(copy=False).items()}
-        arrays["contexts"] = self.contexts
-        arrays["meta"] = np.array(json.dumps(meta))
+        # The step's context is written first: the metadata that counts it comes after.
         self.out.mkdir(parents=True, exist_ok=True)
-        atomic_savez(self.checkpoint_path, arrays)
+        write_context(self.checkpoint_path, self._n_contexts - 1, self.contexts[-1])
+        atomic_savez(self.checkpoint_path, {"meta": np.array(json.dumps(meta))})
 
     @property
     def contexts(self) -> np.ndarray:
@@ -329,7 +336,8 @@ class OnlineEpisode:
     def _send(self, simulator: LocalSimulator, method: str, *args) -> Future:
         """Submit work to ``simulator`` and note it as that simulator's until done."""
         future = getattr(simulator, method)(*args)
-        self._busy.setdefault(id(simulator), []).append(future)
+        self._load(simulator)  # forget what it has finished
+        self._busy[id(simulator)].append(future)
         return future
 
     def _load(self, simulator: LocalSimulator) -> int:
@@ -359,7 +367,7 @@ class OnlineEpisode:
             self.speculation["misses"] += guess is not None
             runner = self._idler()
             future = self._send(runner, "submit_trial", p.scene, p.food, ACTIONS[action], p.seed)
-        if t + 1 < self.config.n_steps:
+        if t + 1 < self._last_step:
             other = self._idler(avoid=runner)
             q = self.plan[t + 1]
             seen = result_of(self._send(other, "submit_observe_context", q.scene, q.food, q.seed))
@@ -528,6 +536,8 @@ class OnlineEpisode:
                 "steps done"
             )
         self.prepare(max_steps)
+        n = self.config.n_steps
+        self._last_step = n if max_steps is None else min(n, len(self.steps) + max_steps)
         ran = 0
         while not self.finished and (max_steps is None or ran < max_steps):
             entry = self.step()

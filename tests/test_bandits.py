@@ -324,3 +324,40 @@ def test_the_bandit_library_runs_without_the_simulator_package():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "ok LinUCBConfig.alpha"
+
+
+def _policy(kind: str, rng):
+    lin = LinUCBConfig(alpha=0.5, lam=1.0, dense_after=4)
+    if kind == "LinUCB":
+        return LinUCB(lin, 6, 3, rng)
+    if kind == "Exp-Decay":
+        return ExpDecay(ExpDecayConfig(c=0.3, linucb=lin), 6, 3, rng)
+    return LinUCBQueryGap(QueryGapConfig(w=0.5, linucb=lin), 6, 3, rng)
+
+
+@pytest.mark.parametrize("kind", ["LinUCB", "Exp-Decay", "LinUCB-QG"])
+def test_a_likely_decision_predicts_decide_and_changes_nothing(kind):
+    """likely_decision(x, step) is what decide(x, step) returns at the same state, and a
+    policy asked for it between its steps decides, draws and learns exactly as one that is
+    not (the online loop's speculative trials ask it before every update)."""
+    data = np.random.default_rng(3)
+    steps = [
+        (data.normal(size=3), StepInfo(t=t, item_index=t // 3, first_trial=t % 3 == 0,
+                                       query_cost=0.05 * (t % 4)), int(data.integers(6)),
+         float(data.random() < 0.5))
+        for t in range(40)
+    ]  # fmt: skip
+    asked, plain = _policy(kind, np.random.default_rng(7)), _policy(kind, np.random.default_rng(7))
+    guesses, decisions = [], []
+    for x, info, action, reward in steps:
+        guesses.append(asked.likely_decision(x, info))
+        asked.likely_decision(x)  # the robot's own action (a skipped query), also a guess
+        got = asked.decide(x, info)
+        decisions.append(got)
+        assert plain.decide(x, info) == got
+        asked.update(x, action, reward)
+        plain.update(x, action, reward)
+    assert guesses == decisions
+    a, b = asked.state_dict(), plain.state_dict()
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    assert getattr(asked, "last_gap", 0.0) == getattr(plain, "last_gap", 0.0)

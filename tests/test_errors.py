@@ -162,7 +162,7 @@ def test_a_broken_online_checkpoint_is_refused_cleanly(kind, tmp_path):
     from learning.online_checkpoint import atomic_savez, read_checkpoint
 
     path = tmp_path / "checkpoint.npz"
-    atomic_savez(path, {"meta": np.array('{"version": 1}'), "x": np.ones((64, 64))})
+    atomic_savez(path, {"meta": np.array('{"version": 2}'), "x": np.ones((64, 64))})
     data = path.read_bytes()
     path.write_bytes({"random": bytes(range(256)) * 8, "truncated": data[: len(data) // 2],
                       "empty": b""}[kind])  # fmt: skip

@@ -246,6 +246,32 @@ def test_resume_after_sigkill_is_bit_identical(tmp_path, uninterrupted, table_fi
     assert (out / "summary.json").read_text() == (whole_out / "summary.json").read_text()
 
 
+def test_a_context_row_left_by_a_kill_is_dropped_on_resume(tmp_path, uninterrupted, table_file):
+    """The checkpoint keeps no matrices: a resumed episode replays the logged updates on the
+    pretrained policy. A kill between a step's context row and its metadata leaves a row
+    (here a whole one and half of the next) that the metadata does not count: the resumed
+    episode reads past it and writes over it, and equals the uninterrupted one bit for bit."""
+    _, whole = uninterrupted
+    out = tmp_path / "ep"
+    first = _episode(out, load_success_table(table_file)).run(max_steps=2)
+    assert not first.finished and len(first.steps) == 2
+    side = out / "contexts.f64"
+    assert side.stat().st_size == 2 * first.contexts.shape[1] * 8
+    with open(side, "ab") as f:
+        f.write(np.full(first.contexts.shape[1] + 7, 1e300).tobytes())
+    meta, arrays = online.read_checkpoint(out / online.CHECKPOINT_FILE)
+    assert meta["t"] == 2 and np.array_equal(arrays["contexts"], first.contexts)
+    resumed = _episode(out, load_success_table(table_file)).run(resume=True)
+    assert _strip(resumed.steps) == _strip(whole.steps)
+    assert np.array_equal(resumed.contexts, whole.contexts)
+    a, b = resumed.policy.state_dict(), whole.policy.state_dict()
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    assert side.stat().st_size == whole.contexts.nbytes
+    side.write_bytes(side.read_bytes()[: 8 * whole.contexts.shape[1]])  # 1 of the 4 rows
+    with pytest.raises(BitesimError, match="inconsistent checkpoint .* holds 1 of the 4"):
+        online.read_checkpoint(out / online.CHECKPOINT_FILE)
+
+
 def test_observations_rendered_ahead_give_the_same_episode(tmp_path, uninterrupted, table_file):
     """A second child renders the observations 3 steps ahead (as ``bitesim online`` does)
     and is replaced after 3 of them, with two still in flight: the same steps bit for bit."""
@@ -267,6 +293,35 @@ def test_observations_rendered_ahead_give_the_same_episode(tmp_path, uninterrupt
         )  # fmt: skip
 
 
+@pytest.mark.parametrize("guess", ["the policy's", "always wrong"])
+def test_speculative_trials_give_the_same_episode(tmp_path, uninterrupted, table_file, guess):
+    """The next step's likely trial runs in a second simulator (a child replaced after 2
+    trials, as ``bitesim online --speculate`` with --trials-per-child 2): guessed right,
+    the step takes its record; guessed wrong, it runs its own. The same steps bit for bit."""
+    _, whole = uninterrupted
+    table = load_success_table(table_file)
+    with SimulationProcess(trials_per_child=2, spare_lead_trials=0, counts="trials") as other:
+        episode = online.OnlineEpisode(
+            tiny_config(), PixelContext(), OracleExpert(table), tmp_path, table=table,
+            progress=lambda s: 0, simulator=LocalSimulator(), observer=other, speculate=True,
+        )  # fmt: skip
+        if guess == "always wrong":
+            right = episode._guess_action
+            episode._guess_action = lambda *args: (right(*args) + 1) % 6
+        result = episode.run()
+    assert _strip(result.steps) == _strip(whole.steps)
+    assert np.array_equal(result.contexts, whole.contexts)
+    a, b = result.policy.state_dict(), whole.policy.state_dict()
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    hits, misses = episode.speculation["hits"], episode.speculation["misses"]
+    assert hits + misses == 3  # a guess for every step after the first
+    assert (hits, misses) == ((3, 0) if guess == "the policy's" else (0, 3))
+    with pytest.raises(BitesimError, match="speculate: needs an observer"):
+        online.OnlineEpisode(
+            tiny_config(), PixelContext(), OracleExpert(table), tmp_path / "x", speculate=True
+        )
+
+
 def test_observe_ahead_needs_the_child_processes(tmp_path, table_file, capsys):
     from learning.cli import main
 
@@ -275,7 +330,13 @@ def test_observe_ahead_needs_the_child_processes(tmp_path, table_file, capsys):
     assert main([*args, "--observe-ahead", "2"]) == 2
     err = capsys.readouterr().err
     assert "--observe-ahead 2" in err and "valid there: 0" in err and "Traceback" not in err
-    assert not (tmp_path / "o").exists()
+    assert main([*args, "--speculate"]) == 2
+    err = capsys.readouterr().err
+    assert "--speculate needs the child processes" in err and "Traceback" not in err
+    assert main([*args[:-1], "--speculate", "--replay", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert "--speculate cannot be combined with --replay" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists() and not (tmp_path / "r").exists()
 
 
 def test_resume_refuses_another_episode(tmp_path, uninterrupted, table_file):
