@@ -256,7 +256,11 @@ def main() -> None:
     )
     if ep.speculate:
         hits, misses = ep.speculation["hits"], ep.speculation["misses"]
-        print(f"\nSpeculative trials: {hits} of {hits + misses} guessed the step's action.")
+        print(
+            f"\nSpeculative trials: {hits} of {hits + misses} guessed the step's action. A "
+            "guessed step's plan and simulate times are the child's, mostly spent during "
+            "the step before: the stages add up to more than the wall time."
+        )
     print("\n" + "\n".join(memory_lines(*memory)))
     if not args.in_process:
         print(

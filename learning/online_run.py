@@ -6,6 +6,7 @@ runs it with live progress and prints its summary. The CLI only parses into Onli
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -27,6 +28,12 @@ TRIALS_PER_CHILD = 50
 # time with it, and grew 56 MB after step 10 against 36 MB (the bound is 50), so it is off
 # by default; 100 steps without replacements ran 0.87 of the one-child time.
 OBSERVE_AHEAD = 0
+# A second child runs the next step's likely trial while the step's own runs (--speculate),
+# by default wherever this process may use at least this many CPUs: over 500 steps on this
+# project's 2 vCPUs 0.59 s a step against 0.95 s with one child, the guess right for 479 of
+# 499 steps, RSS +37 MB after step 10 (docs/benchmarks.md, "The online loop: speculative
+# trials"). On one CPU the two children would only share it.
+SPECULATE_MIN_CPUS = 2
 
 DEFAULT_OUT = Path("out/online")
 # Options that make up the OnlineConfig: with --resume, the stored value is used unless the
@@ -70,7 +77,7 @@ class OnlineOptions:
     trials_per_child: int = TRIALS_PER_CHILD
     spare_lead: int | None = None  # None: SimulationProcess's own default
     observe_ahead: int | None = None  # None: OBSERVE_AHEAD, or 0 with in_process
-    speculate: bool = False
+    speculate: bool | None = None  # None: speculating(), on with two cores and children
     in_process: bool = False
 
     @classmethod
@@ -260,6 +267,7 @@ def run_online(args: OnlineOptions):
     if args.resume and args.overwrite:
         raise BitesimError("--resume and --overwrite exclude each other")
     observe_ahead(args)  # --observe-ahead with --in-process fails here, before any work
+    speculating(args)  # and --speculate with what it cannot work with
     if not args.resume:
         from dataclasses import fields as dataclass_fields
 
@@ -279,11 +287,19 @@ def run_online(args: OnlineOptions):
     return _run_online(args)
 
 
-def observe_ahead(args: OnlineOptions) -> int:
-    """How many steps ahead a second child observes (0: none); a clear error for a count
-    given with ``--in-process``, where nothing runs beside the loop."""
+def speculating(args: OnlineOptions) -> bool:
+    """Whether a second child runs the next step's likely trial (``--speculate``): as
+    given, else on where it can help: child processes, no replay, no --observe-ahead, and
+    at least two CPUs for this process (steps are the same either way). A clear error for
+    ``--speculate`` with an option it cannot work with."""
     from manipulation.errors import BitesimError
 
+    if args.speculate is None:
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+        return bool(
+            not args.in_process and args.replay is None and not args.observe_ahead
+            and (cpus or 1) >= SPECULATE_MIN_CPUS
+        )  # fmt: skip
     if args.speculate and args.in_process:
         raise BitesimError(
             "--speculate needs the child processes (it runs a guessed trial in the second "
@@ -294,6 +310,19 @@ def observe_ahead(args: OnlineOptions) -> int:
             "--speculate cannot be combined with --replay (a replay records each trial in "
             "this process)"
         )
+    if args.speculate and args.observe_ahead:
+        raise BitesimError(
+            f"--speculate and --observe-ahead {args.observe_ahead}: choose one (both use the "
+            "second child; speculating, it renders the next step itself)"
+        )
+    return args.speculate
+
+
+def observe_ahead(args: OnlineOptions) -> int:
+    """How many steps ahead a second child observes (0: none); a clear error for a count
+    given with ``--in-process``, where nothing runs beside the loop."""
+    from manipulation.errors import BitesimError
+
     if args.observe_ahead is None:
         return 0 if args.in_process else OBSERVE_AHEAD
     if args.in_process and args.observe_ahead > 0:
@@ -359,15 +388,16 @@ def _run_online(args: OnlineOptions):
             shutil.rmtree(args.out / "observations", ignore_errors=True)
         # Drake in a child process of its own unless asked otherwise (sim_process.py).
         ahead = observe_ahead(args)
+        speculate = speculating(args)
         observer = None
         if args.in_process:
             simulator = LocalSimulator()
         else:
             lead = {} if args.spare_lead is None else {"spare_lead_trials": args.spare_lead}
             simulator = SimulationProcess(trials_per_child=args.trials_per_child, **lead)
-            if ahead or args.speculate:
+            if ahead or speculate:
                 # Speculating, the second child runs trials too: it counts them as the first.
-                counts = "trials" if args.speculate else "observations"
+                counts = "trials" if speculate else "observations"
                 observer = SimulationProcess(
                     trials_per_child=args.trials_per_child, counts=counts, **lead
                 )
@@ -383,7 +413,7 @@ def _run_online(args: OnlineOptions):
                 simulator=simulator,
                 observer=observer,
                 observe_ahead=max(ahead, 1),
-                speculate=args.speculate,
+                speculate=speculate,
             )
             result = episode.run(resume=args.resume, max_steps=args.max_steps)
     if not result.finished:

@@ -469,3 +469,32 @@ def test_prepare_builds_every_station_before_the_first_step(tmp_path, table_file
     assert np.array_equal(cold.contexts, episode.contexts)
     png = "observations/step_000.png"
     assert (tmp_path / "cold" / png).read_bytes() == (tmp_path / "ep" / png).read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("given", "expected"),
+    [
+        ({}, "cpus"),
+        ({"in_process": True}, False),
+        ({"replay": Path("r")}, False),
+        ({"observe_ahead": 2}, False),
+        ({"speculate": False}, False),
+        ({"speculate": True}, True),
+        ({"speculate": True, "in_process": True}, "--speculate needs the child processes"),
+        ({"speculate": True, "replay": Path("r")}, "cannot be combined with --replay"),
+        ({"speculate": True, "observe_ahead": 1}, "--speculate and --observe-ahead 1: choose"),
+    ],
+)
+def test_speculation_is_on_by_default_where_it_can_help(given, expected, monkeypatch):
+    from learning import online_run
+
+    monkeypatch.setattr(online_run.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    options = online_run.OnlineOptions(**given)
+    if isinstance(expected, str) and expected != "cpus":
+        with pytest.raises(BitesimError, match=expected):
+            online_run.speculating(options)
+        return
+    assert online_run.speculating(options) is (True if expected == "cpus" else expected)
+    if expected == "cpus":  # one CPU: the two children would only share it
+        monkeypatch.setattr(online_run.os, "sched_getaffinity", lambda pid: {0}, raising=False)
+        assert online_run.speculating(options) is False

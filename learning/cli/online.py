@@ -18,7 +18,12 @@ from pathlib import Path
 from learning.bandits.registry import methods
 from learning.cli import options
 from learning.online_config import DEFAULT_ALPHA, DEFAULT_C, DEFAULT_W
-from learning.online_run import DEFAULT_OUT, OBSERVE_AHEAD, TRIALS_PER_CHILD
+from learning.online_run import (
+    DEFAULT_OUT,
+    OBSERVE_AHEAD,
+    SPECULATE_MIN_CPUS,
+    TRIALS_PER_CHILD,
+)
 from learning.shipped import CONTEXTS as SHIPPED_CONTEXTS
 from learning.shipped import DATASET_DIR as SHIPPED_DATASET_DIR
 from learning.shipped import TRIALS as SHIPPED_TRIALS
@@ -99,24 +104,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="render the observations and their contexts in a second child process, N "
         "steps ahead of the step that needs them, while the first simulates (same steps bit "
-        "for bit, for a second child's memory; worth it with cores to spare) (default "
-        f"{OBSERVE_AHEAD}: one child renders and simulates)",
+        "for bit, for a second child's memory; instead of --speculate, which is faster "
+        f"where it runs) (default {OBSERVE_AHEAD})",
     )
-    options.add_flag(
-        o,
+    o.add_argument(
         "--speculate",
-        "while a step's trial runs, a second child process renders the next step and "
-        "starts the trial of the action the policy, not yet updated, ranks first there; "
-        "the next step uses it if it takes that action (same steps bit for bit: a trial "
-        "depends only on its piece, action and seed; a wrong guess costs the second core's "
-        "time and a second child's memory)",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="while a step's trial runs, a second child process renders the next step and "
+        "starts the trial of the action the step is likely to execute (the policy's "
+        "decision before its update; a likely query's answer from the oracle); the next "
+        "step uses it if it executes that action (same steps bit for bit: a trial depends "
+        "only on its piece, action and seed; a wrong guess costs the second core's time) "
+        f"(default: on with >= {SPECULATE_MIN_CPUS} CPUs, child processes, no --replay and "
+        "no --observe-ahead; a second child's memory, ~800 MB)",
     )
     options.add_flag(
         o,
         "--in-process",
         "render and simulate in this process, not in a child "
         "process of their own (Drake's memory then shares the learner's heap; no "
-        "--observe-ahead)",
+        "--observe-ahead or --speculate)",
     )
     o.add_argument(
         "--max-steps",
