@@ -286,18 +286,33 @@ def _check_model_files(where: str, directives: list) -> None:
                 raise ConfigError(f"{where}.directives[{k}].add_model.file", file, shipped)
 
 
+# Scenes already parsed, by file and text: every trial loads its scene, and parsing the
+# YAML again cost ~20 ms a trial. A SceneSpec is frozen and holds only immutable values,
+# so one instance serves every caller.
+_PARSED: dict[tuple[str, str], SceneSpec] = {}
+
+
 def load_scene(name_or_path: str | Path) -> SceneSpec:
-    """Load and validate a shipped scene by name, or a scene file by path."""
+    """Load and validate a shipped scene by name, or a scene file by path (a text parsed
+    before from the same file is not parsed again)."""
     path = scene_path(name_or_path)
+    text = read_user_text(path, "scene file")
+    key = (str(path.resolve()), text)
+    if key in _PARSED:
+        return _PARSED[key]
     try:
-        doc = yaml.safe_load(read_user_text(path, "scene file"))
+        doc = yaml.safe_load(text)
     except yaml.YAMLError as err:
         raise ConfigError(
             f"scene file {path}",
             "(malformed YAML)",
             f"valid YAML; parser said: {str(err).splitlines()[0]}",
         ) from None
-    return parse_scene(doc, path)
+    scene = parse_scene(doc, path)
+    if len(_PARSED) >= 64:
+        _PARSED.clear()
+    _PARSED[key] = scene
+    return scene
 
 
 def food_surface_height_m(scene: SceneSpec) -> float:

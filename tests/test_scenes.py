@@ -31,6 +31,20 @@ def test_shipped_scenes():
     assert load_scene("isolated").wall is None and load_scene("isolated").bed is None
 
 
+def test_a_scene_file_is_parsed_again_only_when_its_text_changes(tmp_path):
+    """load_scene keeps what it parsed, by file and text: the same text gives the same
+    (frozen) SceneSpec, an edit of the file, even one of the same size, gives the new one."""
+    path = tmp_path / "my_scene.yaml"
+    text = (ROOT / "scenes" / "isolated.yaml").read_text()
+    path.write_text(text)
+    first = load_scene(path)
+    assert load_scene(path) is first and first.placement.jitter_m == 0.015
+    path.write_text(text.replace("jitter_m: 0.015", "jitter_m: 0.025"))  # same size
+    assert load_scene(path).placement.jitter_m == 0.025
+    path.write_text(text)
+    assert load_scene(path) is first
+
+
 @pytest.mark.parametrize("scene", SCENES)
 def test_every_package_url_resolves_offline(scene):
     from pydrake.multibody.parsing import PackageMap
