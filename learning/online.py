@@ -67,7 +67,7 @@ import copy
 import json
 import time
 from collections.abc import Callable
-from concurrent.futures import Future
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
@@ -115,7 +115,7 @@ from learning.online_step import StepRecord
 from learning.workload import Workload
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
-from manipulation.sim_process import LocalSimulator, result_of
+from manipulation.sim_process import LocalSimulator, SimulationProcess, result_of
 
 # The online loop's public names, including those of its parts (config and plan, checkpoint
 # file, presentation), so ``learning.online`` is the one module to import.
@@ -298,10 +298,20 @@ class OnlineEpisode:
         trials = [(p.scene, p.food, p.seed) for p in todo]
         # With an observer the simulator only runs trials, unless it speculates (then both
         # render and simulate): its stations are not rendered on.
-        built = self.simulator.prepare(trials, render=self.observer is None or self.speculate)
-        if self.observer is not None:
-            built += self.observer.prepare(trials)
-        return built
+        renders = self.observer is None or self.speculate
+        return sum(
+            self._on_each(lambda sim: sim.prepare(trials, render=renders or sim is self.observer))
+        )
+
+    def _on_each(self, call: Callable) -> list:
+        """``call(simulator)`` for the simulator and the observer, if there is one: at the
+        same time where both are child processes (each builds its own stations)."""
+        sims = [self.simulator] + ([self.observer] if self.observer else [])
+        if len(sims) == 2 and all(isinstance(s, SimulationProcess) for s in sims):
+            with ThreadPoolExecutor(1) as pool:
+                other = pool.submit(call, sims[1])
+                return [call(sims[0]), other.result()]
+        return [call(sim) for sim in sims]
 
     def _use_context(self) -> None:
         """Give the simulator that renders (the observer, if there is one) the context
@@ -309,8 +319,9 @@ class OnlineEpisode:
         simulation process, in the child)."""
         if not self._context_given:
             if self.speculate:  # both render
-                self.simulator.use_context(self.context)
-            (self.observer or self.simulator).use_context(self.context)
+                self._on_each(lambda sim: sim.use_context(self.context))
+            else:
+                (self.observer or self.simulator).use_context(self.context)
             self._context_given = True
 
     def _observation(self, t: int):
