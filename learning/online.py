@@ -134,6 +134,13 @@ def _now() -> float:
     return time.perf_counter()
 
 
+def _step_info(p: PlannedStep, workload: Workload) -> StepInfo:
+    """What the policy is told at planned step ``p`` with the workload in this state."""
+    return StepInfo(
+        t=p.t, item_index=p.item, first_trial=p.attempt == 0, query_cost=workload.query_cost()
+    )
+
+
 class OnlineEpisode:
     """One online episode (see the module docstring).
 
@@ -182,10 +189,12 @@ class OnlineEpisode:
         self._pending: dict[int, Future] = {}  # step -> the observer's Future of its observation
         if speculate and observer is None:
             raise BitesimError("speculate: needs an observer (a second simulator) to run on")
-        self.speculate = speculate and replay_dir is None  # a replay records in this process
+        if speculate and replay_dir is not None:
+            raise BitesimError("speculate: not with a replay_dir (replays record in this process)")
+        self.speculate = speculate
         self._guess: tuple[int, int, Future, LocalSimulator] | None = None  # t, action, ...
         self._seen: dict[int, object] = {}  # step -> its observation, taken to guess its action
-        self._busy: dict[int, list[Future]] = {}  # id(simulator) -> its unfinished work
+        self._busy: dict[LocalSimulator, list[Future]] = {}  # its unfinished work
         self.speculation = {"hits": 0, "misses": 0}
         self._last_step = self.config.n_steps  # the end of this run (a guess goes no further)
         self._context_given = False
@@ -348,12 +357,12 @@ class OnlineEpisode:
         """Submit work to ``simulator`` and note it as that simulator's until done."""
         future = getattr(simulator, method)(*args)
         self._load(simulator)  # forget what it has finished
-        self._busy[id(simulator)].append(future)
+        self._busy[simulator].append(future)
         return future
 
     def _load(self, simulator: LocalSimulator) -> int:
-        work = [f for f in self._busy.get(id(simulator), []) if not f.done()]
-        self._busy[id(simulator)] = work
+        work = [f for f in self._busy.get(simulator, []) if not f.done()]
+        self._busy[simulator] = work
         return len(work)
 
     def _idler(self, avoid: LocalSimulator | None = None) -> LocalSimulator:
@@ -397,9 +406,7 @@ class OnlineEpisode:
         p = self.plan[t]
         workload = copy.deepcopy(self.workload)
         workload.step(queried_before)
-        info = StepInfo(t=p.t, item_index=p.item, first_trial=p.attempt == 0,
-                        query_cost=workload.query_cost())  # fmt: skip
-        choice = self.policy.likely_decision(x, info)
+        choice = self.policy.likely_decision(x, _step_info(p, workload))
         if choice != QUERY:
             return int(choice)
         answer = getattr(self.expert, "likely_answer", None)
@@ -434,12 +441,7 @@ class OnlineEpisode:
             times["render"] = _now() - tic
 
         tic = _now()
-        info = StepInfo(
-            t=p.t,
-            item_index=p.item,
-            first_trial=p.attempt == 0,
-            query_cost=self.workload.query_cost(),
-        )
+        info = _step_info(p, self.workload)
         choice = self.policy.decide(x, info)
         gap = getattr(self.policy, "last_gap", float("nan"))
         threshold = getattr(self.policy, "last_threshold", float("nan"))

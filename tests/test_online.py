@@ -320,6 +320,11 @@ def test_speculative_trials_give_the_same_episode(tmp_path, uninterrupted, table
         online.OnlineEpisode(
             tiny_config(), PixelContext(), OracleExpert(table), tmp_path / "x", speculate=True
         )
+    with pytest.raises(BitesimError, match="speculate: not with a replay_dir"):
+        online.OnlineEpisode(
+            tiny_config(), PixelContext(), OracleExpert(table), tmp_path / "x", speculate=True,
+            observer=LocalSimulator(), replay_dir=tmp_path / "r",
+        )  # fmt: skip
 
 
 def test_observe_ahead_needs_the_child_processes(tmp_path, table_file, capsys):
