@@ -317,7 +317,8 @@ def simulate_plan(
     if recorder is not None:
         recorder.start()
     simulator.Initialize()
-    monitor = AcquisitionMonitor(station, config.criteria(), lift_end, dt)
+    lift_start = plan.phase("lift").t0 - t0
+    monitor = AcquisitionMonitor(station, config.criteria(), lift_end, dt, lift_start)
     n_steps = int(math.ceil(t_end / dt - 1e-9))
     if log is not None:
         log.phases = {
@@ -353,6 +354,8 @@ def simulate_plan(
                 recorder.step(t, station, pc)
             if log is not None and k % config.log_every_steps == 0:
                 _log_step(log, station, pc, t, monitor.support_z)
+            if monitor.failure_settled(t, pc):
+                break  # nothing left can change the outcome: the rest is not simulated
     finally:
         if gc_was_enabled:
             gc.enable()

@@ -34,12 +34,38 @@ class SuccessCriteria:
     max_food_speed_m_s: float = 5.0
 
 
+@dataclass(frozen=True)
+class SettledFailure:
+    """When the rest of a trial cannot change its outcome (:meth:`AcquisitionMonitor.
+    failure_settled`): from the start of the lift on (the fork only rises, then holds still),
+    no tine inside the food, the food resting on its support (its lowest point at most
+    ``rest_height_m`` above it, every point of it slower than ``rest_speed_m_s``), and every
+    tine tip at least ``clearance_m`` above the highest point the food could reach with its
+    kinetic energy. Nothing can then touch the food again, so no tine can pierce it: the
+    trial has failed, for the reason its history already gives."""
+
+    rest_height_m: float = 0.002
+    rest_speed_m_s: float = 0.005
+    clearance_m: float = 0.01
+
+
 class AcquisitionMonitor:
     """Watches one trial: divergence every step, the hold from ``lift_end`` (s) on."""
 
-    def __init__(self, station, criteria: SuccessCriteria, lift_end: float, dt: float):
+    def __init__(
+        self,
+        station,
+        criteria: SuccessCriteria,
+        lift_end: float,
+        dt: float,
+        lift_start: float | None = None,
+        settled: SettledFailure = SettledFailure(),
+    ):
+        """``lift_start``: when the lift begins (None: never check :meth:`failure_settled`)."""
         self.criteria = criteria
         self.lift_end = lift_end
+        self.lift_start = lift_start
+        self.settled = settled
         self.dt = dt
         self._plant = station.plant
         self._food = station.food_body
@@ -47,6 +73,11 @@ class AcquisitionMonitor:
         self._skewer = station.skewer
         self.support_z = station.support_height_m()
         self._points_O = station.food.surface_points()
+        self._reach_m = float(np.max(np.linalg.norm(self._points_O, axis=1)))
+        skewer = station.skewer
+        self._tips_F = (
+            np.array([g.tip_F for g in skewer.geometry]) if skewer is not None else np.zeros((0, 3))
+        )
         self._p_FO_start = None
         self.held_since: float | None = None
         self.diverged = False
@@ -79,6 +110,30 @@ class AcquisitionMonitor:
             self.held_since = t if self.held_since is None else self.held_since
         else:
             self.held_since = None
+
+    def failure_settled(self, t: float, pc) -> bool:
+        """Whether the trial has failed for good at time ``t`` (:class:`SettledFailure`):
+        the rest of it could change neither its label nor its reason."""
+        skewer = self._skewer
+        if self.lift_start is None or t < self.lift_start - 1e-9 or skewer is None:
+            return False
+        if skewer.num_inside() > 0:
+            return False
+        X_WO = self._food.EvalPoseInWorld(pc)
+        R_WO, p_WO = X_WO.rotation().matrix(), X_WO.translation()
+        heights = R_WO[2] @ self._points_O.T + p_WO[2]
+        if float(np.min(heights)) - self.support_z > self.settled.rest_height_m:
+            return False
+        V_WO = self._food.EvalSpatialVelocityInWorld(pc)
+        speed = float(np.linalg.norm(V_WO.translational()))
+        speed += float(np.linalg.norm(V_WO.rotational())) * self._reach_m
+        if speed > self.settled.rest_speed_m_s:
+            return False
+        X_WF = self._fork.EvalPoseInWorld(pc)
+        lowest_tip = float(np.min(X_WF.rotation().matrix()[2] @ self._tips_F.T))
+        lowest_tip += float(X_WF.translation()[2])
+        reach = float(np.max(heights)) + speed * speed / (2 * 9.81)
+        return lowest_tip - reach > self.settled.clearance_m
 
     @property
     def held_throughout(self) -> bool:

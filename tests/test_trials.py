@@ -113,12 +113,16 @@ def test_planning_failed_is_a_record_not_an_exception():
     assert record.sim_time_s == 0.0
 
 
-def test_sim_diverged_is_detected_and_never_a_success():
+def test_sim_diverged_is_detected_and_never_a_success(monkeypatch):
     """A pathological leaf (10 kg/m^3, no contact relaxation) makes SAP blow up once the
     fork presses on it; the run stops there and the label is a failure."""
+    from manipulation.monitor import AcquisitionMonitor
+
     piece = _piece("lettuce", 1, relaxation_time_s=0.0, density_kg_m3=10.0)
     record = run_trial("wall", "lettuce", "VS-0", 1, food_instance=piece)
     assert record.reason == "sim_diverged" and not record.success
+    # The normal leaf's trial run to its end (it fails too, and would end once settled).
+    monkeypatch.setattr(AcquisitionMonitor, "failure_settled", lambda self, t, pc: False)
     normal = run_trial("wall", "lettuce", "VS-0", 1)
     assert record.sim_time_s < normal.sim_time_s - 0.5  # stopped, not run to the end
 
@@ -141,3 +145,22 @@ def test_every_action_gives_a_labelled_record(action):
     assert record.reason in REASONS
     assert record.success == (record.reason == "success")
     assert np.isfinite(record.peak_force_n)
+
+
+def test_a_settled_failure_ends_early_with_the_same_outcome(monkeypatch):
+    """A trial whose failure is settled (no tine in the food, the food at rest on the plate,
+    every tip out of its reach while the fork rises) is not simulated to the end: its
+    label, reason, events and forces are those of the whole trial."""
+    from manipulation.monitor import AcquisitionMonitor
+
+    early = run_trial("isolated", "banana", "VS-0", 0).as_dict()
+    monkeypatch.setattr(AcquisitionMonitor, "failure_settled", lambda self, t, pc: False)
+    whole = run_trial("isolated", "banana", "VS-0", 0).as_dict()
+    assert not whole["success"] and whole["reason"] == "slipped_off"
+    assert early["sim_time_s"] < whole["sim_time_s"] - 0.5
+    measured_later = ("sim_time_s", "final_height_mm")
+    a, b = _without_wall_times(early), _without_wall_times(whole)
+    assert {k: v for k, v in a.items() if k not in measured_later} == {
+        k: v for k, v in b.items() if k not in measured_later
+    }
+    assert early["final_height_mm"] == pytest.approx(whole["final_height_mm"], abs=0.5)
