@@ -232,3 +232,23 @@ def test_refuses_to_mix_master_seeds(uninterrupted, tmp_path, capsys):
     shutil.copytree(uninterrupted, out)
     assert main(["dataset", "--out", str(out), *SMALL[:-3], "--seed", "6", "--quiet"]) == 2
     assert "master_seed = 5" in capsys.readouterr().err
+
+
+def test_refuses_to_add_trials_of_another_code_version(uninterrupted, tmp_path, capsys):
+    """A directory remembers the code version that made its trials: more trials from other
+    code are refused (one manifest cannot name two codes), and a complete directory
+    consolidates again under the version its trials were made with."""
+    out = tmp_path / "older"
+    shutil.copytree(uninterrupted, out)
+    run = json.loads((out / "run.json").read_text())
+    assert run["code_version"] == json.loads((out / "manifest.json").read_text())["code_version"]
+    (out / "run.json").write_text(json.dumps({**run, "code_version": "0.1.0+gdeadbeef0000"}))
+    grown = [*SMALL[:-3], "--trials", "3", "--seed", "5", "--quiet"]
+    assert main(["dataset", "--out", str(out), *grown]) == 2
+    err = capsys.readouterr().err
+    assert "made by code 0.1.0+gdeadbeef0000" in err and "mix two codes" in err
+    assert "Traceback" not in err
+    assert main(["dataset", "--out", str(out), *SMALL]) == 0  # nothing to run
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["code_version"] == "0.1.0+gdeadbeef0000"
+    assert load_dataset(out).trials.shape[0] == 8

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from manipulation.atomic import DirectoryLock
 from manipulation.dataset.grid import DatasetGrid, TrialKey
 from manipulation.dataset.store import (
+    MANIFEST_FILE,
     code_version,
     consolidate,
     done_trial_ids,
@@ -59,15 +60,21 @@ def _ray_results(keys: list[TrialKey], address: str):
 RUN_FILE = "run.json"
 
 
-def _check_compatible(root, master_seed: int, catalogue_sha256: str) -> None:
-    """Refuse to add trials to a directory made with another master seed or catalogue."""
+def _check_compatible(
+    root, master_seed: int, catalogue_sha256: str, code: str, will_run: bool
+) -> str:
+    """Refuse to add trials to a directory made with another master seed, catalogue or
+    code version (the trials would mix two codes under one manifest); returns the code
+    version of the directory's trials (``code`` for a new directory). A directory whose
+    run file predates the code version (or names another) can still be consolidated, if
+    nothing is left to run: its manifest keeps the version its trials were made with."""
     import json
 
     path = root / RUN_FILE
     this = {"master_seed": master_seed, "catalogue_sha256": catalogue_sha256}
     if not path.is_file():
-        path.write_text(json.dumps(this, indent=2) + "\n")
-        return
+        path.write_text(json.dumps({**this, "code_version": code}, indent=2) + "\n")
+        return code
     before = json.loads(path.read_text())
     for key, value in this.items():
         if before.get(key) != value:
@@ -75,6 +82,22 @@ def _check_compatible(root, master_seed: int, catalogue_sha256: str) -> None:
                 f"{root} holds trials made with {key} = {before.get(key)}, this run has "
                 f"{value}; use another --out directory (or the same {key})"
             )
+    made_by = before.get("code_version") or _manifest_code(root)
+    if made_by != code and will_run:
+        raise BitesimError(
+            f"{root} holds trials made by code {made_by or '(not recorded)'}, this is "
+            f"{code}: adding trials would mix two codes in one dataset; use another --out "
+            "directory (or that code)"
+        )
+    return made_by or code
+
+
+def _manifest_code(root) -> str | None:
+    """The code version an existing manifest names, if there is one."""
+    import json
+
+    path = root / MANIFEST_FILE
+    return json.loads(path.read_text()).get("code_version") if path.is_file() else None
 
 
 def generate_dataset(
@@ -101,12 +124,14 @@ def _generate(root, grid: DatasetGrid, workers, ray_address, progress) -> Genera
     from tqdm import tqdm
 
     t0 = time.perf_counter()
-    _check_compatible(root, grid.master_seed, catalogue_hash())
     done = done_trial_ids(root)
     keys = [k for k in grid.keys() if k.trial_id not in done]
     already = grid.size - len(keys)
+    made_by = _check_compatible(
+        root, grid.master_seed, catalogue_hash(), code_version(), will_run=bool(keys)
+    )
     manifest = {
-        "code_version": code_version(),
+        "code_version": made_by,
         "catalogue_sha256": catalogue_hash(),
         "master_seed": grid.master_seed,
         "grid": grid.as_record(),
