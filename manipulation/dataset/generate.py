@@ -28,6 +28,7 @@ from manipulation.dataset.store import (
 from manipulation.errors import BitesimError
 from manipulation.foods import catalogue_hash
 from manipulation.parallel import ray_map, trial_pool_map
+from manipulation.user_input import read_json
 
 
 @dataclass(frozen=True)
@@ -94,10 +95,11 @@ def _check_compatible(
 
 def _manifest_code(root) -> str | None:
     """The code version an existing manifest names, if there is one."""
-    import json
-
     path = root / MANIFEST_FILE
-    return json.loads(path.read_text()).get("code_version") if path.is_file() else None
+    if not path.is_file():
+        return None
+    manifest = read_json(path, "dataset manifest", "the JSON manifest bitesim wrote")
+    return manifest.get("code_version") if isinstance(manifest, dict) else None
 
 
 def generate_dataset(
