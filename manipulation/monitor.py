@@ -74,10 +74,8 @@ class AcquisitionMonitor:
         self.support_z = station.support_height_m()
         self._points_O = station.food.surface_points()
         self._reach_m = float(np.max(np.linalg.norm(self._points_O, axis=1)))
-        skewer = station.skewer
-        self._tips_F = (
-            np.array([g.tip_F for g in skewer.geometry]) if skewer is not None else np.zeros((0, 3))
-        )
+        tines = station.skewer.geometry if station.skewer is not None else []
+        self._tips_F = np.array([g.tip_F for g in tines]).reshape(-1, 3)
         self._p_FO_start = None
         self.held_since: float | None = None
         self.diverged = False
@@ -99,8 +97,7 @@ class AcquisitionMonitor:
         if t < self.lift_end - 1e-9:
             return
         X_WO = self._food.EvalPoseInWorld(pc)
-        R_WO = X_WO.rotation().matrix()
-        lowest = float(np.min(R_WO[2] @ self._points_O.T) + X_WO.translation()[2])
+        lowest = float(np.min(self._heights(X_WO)))
         p_FO = (self._fork.EvalPoseInWorld(pc).inverse() @ X_WO).translation()
         self._p_FO_start = p_FO if self._p_FO_start is None else self._p_FO_start
         with_fork = np.linalg.norm(p_FO - self._p_FO_start) < self.criteria.with_fork_drift_m
@@ -111,6 +108,10 @@ class AcquisitionMonitor:
         else:
             self.held_since = None
 
+    def _heights(self, X_WO) -> np.ndarray:
+        """The world heights of the food's surface points at pose X_WO."""
+        return X_WO.rotation().matrix()[2] @ self._points_O.T + X_WO.translation()[2]
+
     def failure_settled(self, t: float, pc) -> bool:
         """Whether the trial has failed for good at time ``t`` (:class:`SettledFailure`):
         the rest of it could change neither its label nor its reason."""
@@ -119,9 +120,7 @@ class AcquisitionMonitor:
             return False
         if skewer.num_inside() > 0:
             return False
-        X_WO = self._food.EvalPoseInWorld(pc)
-        R_WO, p_WO = X_WO.rotation().matrix(), X_WO.translation()
-        heights = R_WO[2] @ self._points_O.T + p_WO[2]
+        heights = self._heights(self._food.EvalPoseInWorld(pc))
         if float(np.min(heights)) - self.support_z > self.settled.rest_height_m:
             return False
         V_WO = self._food.EvalSpatialVelocityInWorld(pc)
