@@ -40,6 +40,15 @@ def make_grid(code: Path, out: Path, args) -> float:
     return time.perf_counter() - tic
 
 
+def _same(u, v) -> bool:
+    """Equal values, arrays element by element, NaN equal to NaN."""
+    if isinstance(u, np.ndarray | list) or isinstance(v, np.ndarray | list):
+        return np.array_equal(np.asarray(u), np.asarray(v), equal_nan=True)
+    if isinstance(u, float) and isinstance(v, float) and np.isnan(u) and np.isnan(v):
+        return True
+    return u == v
+
+
 def differences(a: Path, b: Path) -> list[str]:
     """What differs between two datasets of the same grid, wall clocks aside."""
     from manipulation.dataset import load_dataset
@@ -58,9 +67,9 @@ def differences(a: Path, b: Path) -> list[str]:
         if column == "plan":
             x = x.map(lambda p: json.dumps(strip_wall_clock({"plan": json.loads(p)})["plan"]))
             y = y.map(lambda p: json.dumps(strip_wall_clock({"plan": json.loads(p)})["plan"]))
-        same = (x == y) | (x.isna() & y.isna())
-        if not same.all():
-            out.append(f"{column}: {int((~same).sum())} trials")
+        unequal = sum(not _same(u, v) for u, v in zip(x, y, strict=True))
+        if unequal:
+            out.append(f"{column}: {unequal} trials")
     for name in da.manifest.get("image_shards", ()):
         (ra, za), (rb, zb) = da.shard(name), db.shard(name)
         ia = ta.loc[ta.image_shard == name, "image_row"].to_numpy()

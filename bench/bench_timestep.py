@@ -88,10 +88,8 @@ def main() -> None:
             for dt in steps
             for r in chosen.itertuples()
         ]
-        from manipulation.pools import one_blas_thread
-
         tic = time.perf_counter()
-        with ProcessPoolExecutor(args.workers, initializer=one_blas_thread) as pool:
+        with ProcessPoolExecutor(args.workers) as pool:
             done = progress(pool.map(_label, jobs, chunksize=2), len(jobs), "re-simulating")
             results = list(done)
         wall = time.perf_counter() - tic

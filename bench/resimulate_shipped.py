@@ -108,10 +108,8 @@ def main() -> None:
     jobs = [
         (r.trial_id, r.scene, r.food, r.action, r.seed, primitive_file) for r in chosen.itertuples()
     ]
-    from manipulation.pools import one_blas_thread
-
     tic = time.perf_counter()
-    with ProcessPoolExecutor(args.workers, initializer=one_blas_thread) as pool:
+    with ProcessPoolExecutor(args.workers) as pool:
         done = progress(pool.map(_label, jobs, chunksize=2), len(jobs), "re-simulating")
         again = {tid: (ok, reason) for tid, ok, reason in done}
     print(f"{len(jobs)} trials re-simulated in {time.perf_counter() - tic:.0f} s")

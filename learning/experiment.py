@@ -47,7 +47,6 @@ from learning.scoring import summarise
 from learning.seeds import generator
 from learning.workload import MODELS
 from manipulation.errors import ConfigError
-from manipulation.pools import one_blas_thread
 
 EVAL_PRETRAIN = "TA_or_TV"  # D_p
 # How episodes hold LinUCB's ridge state: "dual" over the replay's rows with their Gram
@@ -154,8 +153,17 @@ class Cell:
 _STATE: dict = {}
 
 
+def _limit_blas_threads() -> None:
+    try:  # threadpoolctl is optional; spawned workers also get *_NUM_THREADS=1
+        from threadpoolctl import threadpool_limits
+
+        _STATE["blas_limit"] = threadpool_limits(1)
+    except ImportError:  # pragma: no cover
+        pass
+
+
 def _init_worker(data: BanditDataset, config: ExperimentConfig, gram: np.ndarray) -> None:
-    one_blas_thread()  # spawned workers also start with *_NUM_THREADS=1
+    _limit_blas_threads()
     replay = Replay(data, config.env)
     _STATE.update(replay=replay, config=config, models={}, foods={}, gram=gram)
     _, validation = data.split()

@@ -14,7 +14,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 from manipulation.errors import BitesimError
-from manipulation.pools import WorkerPool, one_blas_thread
+from manipulation.pools import WorkerPool
 
 RAY_MAX_RETRIES = 3  # a Ray task whose worker dies is run again this many times
 # Each trial leaves ~5 MB (~15 MB with the camera) in its worker that the garbage collector
@@ -91,8 +91,6 @@ def ray_map(
 def _init_worker() -> None:
     os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
     import pydrake.all  # noqa: F401  (import once per worker, ~0.6 s)
-
-    one_blas_thread()
 
 
 def _run_indexed(job: tuple[int, TrialSpec]) -> tuple[int, dict]:

@@ -6,8 +6,7 @@ yields the results as they finish (serially in this process when ``workers <= 1`
 
 - an initializer per worker (import Drake once, or load the replay data once), and a
   worker replaced after ``max_tasks_per_child`` tasks (Drake leaves memory behind);
-- environment variables set while the workers start, and :func:`one_blas_thread` for
-  the trial workers, whose initializer calls it;
+- environment variables set while the workers start (one BLAS thread per worker);
 - errors that reach the parent: a task's exception is re-raised there as itself (every
   project error pickles, manipulation/errors.py); a worker that dies (killed, out of
   memory) ends the run with one line saying so, never a hang; pending tasks are cancelled;
@@ -48,22 +47,6 @@ def environment(env: dict[str, str]) -> Iterator[None]:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
-
-
-def one_blas_thread() -> None:
-    """Limit the BLAS libraries loaded in this process (numpy's and scipy's OpenBLAS) to one
-    thread each, from now on; a worker's initializer calls it.
-
-    A trial's matrices are too small for OpenBLAS to split, so its results are the same
-    bit for bit; but its idle threads spin after every call, and with a trial process on
-    each of two cores they took 12-16% of the trials' wall time (docs/benchmarks.md,
-    "One BLAS thread per trial process"). Environment variables would have to be set
-    before numpy loads, which a forkserver child started earlier does not see.
-    """
-    import scipy.linalg  # noqa: F401  (loads scipy's own OpenBLAS, so it is limited too)
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(limits=1, user_api="blas")
 
 
 def exit_with_parent(parent_pid: int, poll_s: float = 1.0) -> None:

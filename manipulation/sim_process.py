@@ -39,7 +39,7 @@ import numpy as np
 from manipulation import warm
 from manipulation.errors import BitesimError
 from manipulation.execute import render_observation, run_trial
-from manipulation.pools import environment, exit_with_parent, one_blas_thread
+from manipulation.pools import environment, exit_with_parent
 from manipulation.station import CameraConfig
 from manipulation.trial_setup import prepare_stations
 
@@ -60,11 +60,9 @@ def _start_child(parent_pid: int) -> None:
     """The child's initializer: it ends once ``parent_pid`` is gone
     (:func:`~manipulation.pools.exit_with_parent`), and it ignores Ctrl-C, which the
     terminal sends to the whole process group: the parent handles it (its checkpoint is
-    kept) and stops the child. Its BLAS runs on one thread
-    (:func:`~manipulation.pools.one_blas_thread`)."""
+    kept) and stops the child."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     exit_with_parent(parent_pid)
-    one_blas_thread()
 
 
 COUNTS = ("trials", "observations")  # what SimulationProcess's trials_per_child counts
