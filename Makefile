@@ -18,14 +18,20 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,bench,ray]"
 	touch $(STAMP)
 
+# jemalloc makes the trial processes ~13% faster with bit-identical results
+# (manipulation/allocator.py): Debian's package where it can be installed, else skipped.
 install: $(STAMP)
+	@$(PY) -c "from manipulation.allocator import jemalloc_library as f; raise SystemExit(f() is None)" \
+	  || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null \
+	  && (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libjemalloc2) \
+	  >/dev/null 2>&1 || echo "make install: jemalloc not installed; trials use the system allocator"; }
 
-demo: $(STAMP)
+demo: install
 	$(VENV)/bin/bitesim demo
 
 # Chromium renders the Meshcat replays in tests/test_replay.py (Debian's package; skipped
 # with a message where it cannot be installed). Drake may only start its loopback Meshcat.
-test: $(STAMP)
+test: install
 	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null \
 	  && (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) \
 	  >/dev/null 2>&1 || echo "make test: chromium not installed; the replay browser test will skip"; }

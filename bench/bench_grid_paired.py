@@ -22,7 +22,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from machine_info import describe
 
 ROOT = Path(__file__).resolve().parents[1]

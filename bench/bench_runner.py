@@ -3,9 +3,11 @@
 Each round runs the same trial set (every food x the six actions, one scene, seed 0: 96
 trials) once with this tree's code and once with the reference commit's (checked out into a
 temporary git worktree and imported from there), each in a fresh process pinned to one
-core, so both see the same machine. It reports per way and round the median full trial
-(setup + plan + simulate) and its stages, the planner's own time, and checks that the two
-ways give the same records bit for bit (all but wall-clock fields).
+core, so both see the same machine; each process is started as that tree starts its
+trial processes (this tree's on jemalloc where the machine has it). It reports per way and
+round the median full trial (setup + plan + simulate) and its stages, the planner's own
+time, and checks that the two ways give the same records bit for bit (all but wall-clock
+fields).
 
     .venv/bin/python bench/bench_runner.py [--reference 4818477] [--rounds 3] [--core 0]
                                            [--scene isolated] [--seeds 1]
@@ -53,8 +55,23 @@ def comparable(record: dict) -> dict:
     return out
 
 
+def trial_env(code: Path, env: dict) -> dict:
+    """The environment the tree ``code`` starts its trial processes with (its allocator,
+    manipulation/allocator.py); nothing for a tree without that module."""
+    ask = (
+        "import json; from manipulation.allocator import trial_process_env as f; "
+        "print(json.dumps(f()))"
+    )
+    run = subprocess.run([sys.executable, "-c", ask], env=env, cwd=code, capture_output=True,
+                         text=True, check=False)  # fmt: skip
+    return json.loads(run.stdout) if run.returncode == 0 else {}
+
+
 def run_way(code: Path, args, out: Path) -> list[dict]:
+    """The trial set run by the tree ``code`` in a fresh process on one core, started as that
+    tree starts its trial processes."""
     env = dict(os.environ, PYTHONPATH=str(code))
+    env.update(trial_env(code, env))
     cmd = [
         "taskset",
         "-c",

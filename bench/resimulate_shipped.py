@@ -22,7 +22,6 @@ import argparse
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
@@ -109,9 +108,11 @@ def main() -> None:
         (r.trial_id, r.scene, r.food, r.action, r.seed, primitive_file) for r in chosen.itertuples()
     ]
     tic = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        done = progress(pool.map(_label, jobs, chunksize=2), len(jobs), "re-simulating")
-        again = {tid: (ok, reason) for tid, ok, reason in done}
+    # The project's own trial pool: the workers are started as the dataset's are.
+    from manipulation.parallel import trial_pool_map
+
+    done = progress(trial_pool_map(_label, jobs, args.workers), len(jobs), "re-simulating")
+    again = {tid: (ok, reason) for tid, ok, reason in done}
     print(f"{len(jobs)} trials re-simulated in {time.perf_counter() - tic:.0f} s")
     chosen = chosen.assign(
         new_success=[again[t][0] for t in chosen.trial_id],

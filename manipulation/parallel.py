@@ -13,6 +13,7 @@ import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
+from manipulation.allocator import trial_process_env
 from manipulation.errors import BitesimError
 from manipulation.pools import WorkerPool
 
@@ -138,8 +139,10 @@ def run_specs(
 
 def trial_pool_map(fn, items: list, workers: int) -> Iterator:
     """``fn(item)`` for every item on a local pool of trial workers (Drake imported once
-    per worker, each replaced after TRIALS_PER_WORKER trials), as they finish."""
-    with WorkerPool(workers, _init_worker, max_tasks_per_child=TRIALS_PER_WORKER) as pool:
+    per worker, each replaced after TRIALS_PER_WORKER trials, on jemalloc where the
+    machine has it), as they finish."""
+    env = trial_process_env()  # jemalloc where the machine has it (manipulation/allocator.py)
+    with WorkerPool(workers, _init_worker, max_tasks_per_child=TRIALS_PER_WORKER, env=env) as pool:
         yield from pool.map_unordered(fn, items)
 
 

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from manipulation import warm
+from manipulation.allocator import trial_process_env
 from manipulation.errors import BitesimError
 from manipulation.execute import render_observation, run_trial
 from manipulation.pools import environment, exit_with_parent
@@ -280,7 +281,9 @@ class SimulationProcess(LocalSimulator):
 
     def _launch(self) -> tuple[ProcessPoolExecutor, Future]:
         """A new child process, started now (its pid's future)."""
-        with environment({"OMP_NUM_THREADS": "1"}):  # the child inherits it as it starts
+        # The child inherits these as it starts: one OpenMP thread, jemalloc where the
+        # machine has it (manipulation/allocator.py).
+        with environment({"OMP_NUM_THREADS": "1", **trial_process_env()}):
             executor = ProcessPoolExecutor(
                 1,
                 mp_context=mp.get_context(self.start_method),
