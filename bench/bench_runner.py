@@ -57,7 +57,10 @@ def comparable(record: dict) -> dict:
 
 def trial_env(code: Path, env: dict) -> dict:
     """The environment the tree ``code`` starts its trial processes with (its allocator,
-    manipulation/allocator.py); nothing for a tree without that module."""
+    manipulation/allocator.py); nothing for a tree without that module (asked there, the
+    editable install would answer with this tree's)."""
+    if not (code / "manipulation" / "allocator.py").is_file():
+        return {}
     ask = (
         "import json; from manipulation.allocator import trial_process_env as f; "
         "print(json.dumps(f()))"
