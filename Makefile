@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,bench,ray]"
 	touch $(STAMP)
 
-# jemalloc makes the trial processes ~13% faster with bit-identical results
+# jemalloc makes the trial processes ~15% faster with bit-identical results
 # (manipulation/allocator.py): Debian's package where it can be installed, else skipped.
 install: $(STAMP)
 	@$(PY) -c "from manipulation.allocator import jemalloc_library as f; raise SystemExit(f() is None)" \

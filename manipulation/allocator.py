@@ -2,9 +2,9 @@
 
 Each plant step, Drake's hydroelastic contact builds and frees many small blocks (the
 contact polygons, the SAP problem); under glibc's malloc about a tenth of a trial was spent
-in the allocator. With jemalloc a trial takes ~13% less time and its results are the same
-bit for bit: records, events and images (docs/benchmarks.md, "jemalloc in the trial
-processes").
+in the allocator. With jemalloc a trial took 0.78-0.87 of its time (the full grid 0.91, an
+online step 0.89), with the same results bit for bit: records, events and images
+(docs/benchmarks.md, "The trial on jemalloc").
 
 An allocator is fixed when a process starts (``LD_PRELOAD``), so this applies to the
 processes the package starts to run trials: the dataset and sweep pools' workers and the
