@@ -9,7 +9,8 @@ online step 0.89), with the same results bit for bit: records, events and images
 An allocator is fixed when a process starts (``LD_PRELOAD``), so this applies to the
 processes the package starts to run trials: the dataset and sweep pools' workers and the
 online loop's simulation child, all forked from one forkserver, which the first of them
-starts with :func:`trial_process_env` in its environment. The process you launched keeps
+starts with :func:`trial_process_env` in its environment, and Ray's workers, through their
+tasks' runtime environment. The process you launched keeps
 the system allocator. ``BITESIM_ALLOCATOR=system`` turns it off; without the library
 (Debian/Ubuntu: ``apt-get install libjemalloc2``; ``make install`` tries) trials run on
 the system allocator, equally exact, only slower.

@@ -67,8 +67,15 @@ def ray_map(
         ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
     except (ConnectionError, RuntimeError, ValueError) as err:
         raise BitesimError(f"--ray {address}: cannot connect to a Ray cluster ({err})") from err
+    # Its workers start as the pool's do: on jemalloc where this machine has it (a node
+    # without the library at that path says so in its worker log and runs without it).
+    env = trial_process_env()
     task = ray.remote(
-        max_retries=max_retries, retry_exceptions=False, num_cpus=1, max_calls=calls_per_worker
+        max_retries=max_retries,
+        retry_exceptions=False,
+        num_cpus=1,
+        max_calls=calls_per_worker,
+        runtime_env={"env_vars": env} if env else None,
     )(_ray_task)
     pending = [task.remote(fn, item) for item in items]
     try:

@@ -221,6 +221,23 @@ def test_a_ray_task_error_reaches_the_parent_as_itself(local_ray_cluster):
     assert "lines 1 ConfigError" in run.stdout, run.stdout  # the error itself, one line
 
 
+@pytest.mark.serial  # a local Ray cluster: alone, not beside another worker's load
+def test_ray_workers_start_on_the_allocator_the_pool_workers_do(local_ray_cluster):
+    from manipulation.allocator import jemalloc_library
+
+    address, env = local_ray_cluster
+    code = (
+        "from manipulation.allocator import allocator_of\n"
+        "from manipulation.parallel import ray_map\n"
+        f"print(sorted(set(ray_map(allocator_of, [None, None], {address!r}))))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], env={**os.environ, **env},
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    expected = "jemalloc" if jemalloc_library() is not None else "system"
+    assert run.stdout.strip().splitlines()[-1] == f"[{expected!r}]"
+
+
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     assert main(["dataset", "--out", str(tmp_path), "--foods", "pizza"]) == 2
     err = capsys.readouterr().err
