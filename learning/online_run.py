@@ -427,10 +427,15 @@ def _run_online(args: OnlineOptions):
         print(line)
     stages = online.stage_times(result.steps)
     total = sum(stages.values())
+    # Speculating, a guessed step's plan and simulate ran in the second child during the
+    # step before: the stages then add up to more than the episode's wall time.
+    overlap = (
+        " (guessed trials ran during the step before: the stages overlap)" if speculate else ""
+    )
     print(
         "wall time per stage (s): "
         + ", ".join(f"{k} {v:.1f}" for k, v in stages.items())
-        + f"; total {total:.1f}"
+        + f"; sum {total:.1f}{overlap}"
     )
     print(f"written: {', '.join(str(p) for p in result.files)}; checkpoint {checkpoint}")
     if args.replay:

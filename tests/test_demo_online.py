@@ -7,6 +7,7 @@ does not tell the foods apart well enough to ask)."""
 from __future__ import annotations
 
 import csv
+import os
 from types import SimpleNamespace
 
 import numpy as np
@@ -14,6 +15,7 @@ import pandas as pd
 
 from learning import online
 from learning.cli import demo
+from learning.online_run import SPECULATE_MIN_CPUS
 
 
 def test_the_demo_episode_asks_and_is_compared_with_linucb_alone(tmp_path, capsys):
@@ -42,3 +44,9 @@ def test_the_demo_episode_asks_and_is_compared_with_linucb_alone(tmp_path, capsy
     config_ = online.load_result(out_dir).config
     assert config_.policy.w == online.DEFAULT_W
     assert config_.policy.linucb.alpha == online.DEFAULT_ALPHA
+    # Speculating (the default on two CPUs), the closing stage line says its sums overlap.
+    stage_lines = [line for line in text.splitlines() if line.startswith("wall time per stage")]
+    speculating = len(os.sched_getaffinity(0)) >= SPECULATE_MIN_CPUS
+    assert stage_lines and all(
+        ("the stages overlap" in line) == speculating for line in stage_lines
+    ), stage_lines
