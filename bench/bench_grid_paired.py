@@ -56,16 +56,19 @@ def differences(a: Path, b: Path) -> list[str]:
     da, db = load_dataset(a), load_dataset(b)
     ta = da.trials.sort_values("trial_id").reset_index(drop=True)
     tb = db.trials.sort_values("trial_id").reset_index(drop=True)
-    out = []
     if list(ta.trial_id) != list(tb.trial_id):
         return ["the grids hold different trials"]
+
+    def plan_without_clocks(text: str) -> str:
+        return json.dumps(strip_wall_clock({"plan": json.loads(text)})["plan"])
+
+    out = []
     for column in ta.columns:
         if column in WALL_CLOCK_COLUMNS:
             continue
         x, y = ta[column], tb[column]
         if column == "plan":
-            x = x.map(lambda p: json.dumps(strip_wall_clock({"plan": json.loads(p)})["plan"]))
-            y = y.map(lambda p: json.dumps(strip_wall_clock({"plan": json.loads(p)})["plan"]))
+            x, y = x.map(plan_without_clocks), y.map(plan_without_clocks)
         unequal = sum(not _same(u, v) for u, v in zip(x, y, strict=True))
         if unequal:
             out.append(f"{column}: {unequal} trials")

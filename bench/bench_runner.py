@@ -48,11 +48,9 @@ def worker(scene: str, seeds: int, out: Path) -> None:
 
 def comparable(record: dict) -> dict:
     """A record without its wall-clock fields (the trial's and the planner's)."""
-    from manipulation.dataset.store import _PLAN_WALL_CLOCK_KEYS, WALL_CLOCK_COLUMNS
+    from manipulation.dataset.store import strip_wall_clock
 
-    out = {k: v for k, v in record.items() if k not in WALL_CLOCK_COLUMNS}
-    out["plan"] = {k: v for k, v in record["plan"].items() if k not in _PLAN_WALL_CLOCK_KEYS}
-    return out
+    return strip_wall_clock(record)
 
 
 def trial_env(code: Path, env: dict) -> dict:
