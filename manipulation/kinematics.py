@@ -58,7 +58,7 @@ def solve_tine_tip_pose(station, p_WT, R_WT, q_seed, position_tol_m=1e-4, angle_
     # One per station, reset to the default state for each solve (a diagram context with
     # the camera's renderer costs ~20 ms to create).
     if "ik_context" not in station.handles:
-        station.handles["ik_context"] = station.create_context()
+        station.handles["ik_context"] = station.create_context(render=False)
     plant_context = plant.GetMyMutableContextFromRoot(station.handles["ik_context"])
     plant.SetDefaultState(plant_context, plant_context.get_mutable_state())
     ik = make_inverse_kinematics(plant, plant_context)

@@ -131,3 +131,19 @@ def test_a_simulation_context_carries_no_render_engine():
     sg = station.scene_graph
     assert sg.RendererCount(sg.GetMyContextFromRoot(station.create_context())) == 1
     assert sg.RendererCount(sg.GetMyContextFromRoot(station.create_context(render=False))) == 0
+
+
+def test_planning_contexts_carry_no_render_engine():
+    """The planner's and the observation pose's IK's kept contexts on a camera station drop
+    the renderer too:
+    each of a plan's ~600 clearance queries would otherwise move the render engine's
+    geometry (planning took ~1.3x as long on a camera station as without a camera)."""
+    from manipulation.execute import run_observed_trial
+
+    warm.clear()
+    run_observed_trial("isolated", "apple", "TV-0", 0)  # the observation's pose needs IK
+    (station,) = warm._stations.values()
+    sg = station.scene_graph
+    for context in (station.handles["planning_cache"]["context"], station.handles["ik_context"]):
+        assert sg.RendererCount(sg.GetMyContextFromRoot(context)) == 0
+    warm.clear()

@@ -239,7 +239,7 @@ def plan_primitive(
     plant = station.plant
     cache = station.handles.setdefault("planning_cache", {})
     if "context" not in cache:  # one planning context and checker per station, reused
-        cache["context"] = station.create_context()
+        cache["context"] = station.create_context(render=False)
         cache["checker"] = CollisionChecker(station, cache["context"])
         cache["support_z"] = support_surface_z(station)
         cache["reach"] = _reach_model(station, cache["context"])
