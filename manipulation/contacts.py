@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from manipulation.well_plane import PLANE_GEOMETRY, WELL_GEOMETRY
+
 
 @dataclass(frozen=True)
 class ContactPair:
@@ -19,6 +21,9 @@ class ContactPair:
 
 
 def _geometry_label(plant, inspector, geometry_id) -> str:
+    name = inspector.GetName(geometry_id).split("::")[-1]
+    if name == PLANE_GEOMETRY:  # the well's top as the food meets it (anchored in W)
+        return f"plate::{WELL_GEOMETRY}"
     body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
     model = plant.GetModelInstanceName(body.model_instance())
     return f"{model}::{inspector.GetName(geometry_id).split('::')[-1]}"

@@ -55,6 +55,7 @@ from manipulation.errors import ConfigError
 from manipulation.foods import FoodInstance
 from manipulation.scene_spec import PLATE_WELL_RADIUS_M, SceneSpec, food_surface_height_m
 from manipulation.skewer import SkewerConfig, SkewerModel
+from manipulation.well_plane import add_well_plane, filter_well_plane
 
 RENDERER = "vtk"
 
@@ -169,6 +170,9 @@ class Station:
             scene_graph.AssignRole(source, collision, proximity, RoleAssign.kReplace)
             scene_graph.ChangeShape(source, collision, shape)
         scene_graph.ChangeShape(source, visual, shape)
+        # A replaced proximity role loses its collision filters: the food meets the well's
+        # plane again, not the well.
+        filter_well_plane(scene_graph, self.handles["well_plane"], [collision])
         diffuse = Rgba(*food.color_rgba)
         illustration = IllustrationProperties(inspector.GetIllustrationProperties(visual))
         illustration.UpdateProperty("phong", "diffuse", diffuse)
@@ -362,6 +366,7 @@ def build_station(
     arm = plant.GetModelInstanceByName(arm_cfg.model_instance)
     plate_frame = _frame(plant, scene.plate_frame)
     food_body = _add_food(plant, food, options, scene)
+    well_plane = add_well_plane(plant, scene_graph, plate_frame)
     if scene.bed is not None:
         _add_bed(plant, scene, plate_frame)
     joints = [
@@ -382,6 +387,7 @@ def build_station(
             plant, scene_graph, fork_body, food_body, food, options.skewer
         )
     plant.Finalize()
+    filter_well_plane(scene_graph, well_plane, plant.GetCollisionGeometriesForBody(food_body))
     X_WP = plate_frame.CalcPoseInWorld(plant.CreateDefaultContext())
     X_WO = X_WP @ X_PO
     plant.SetDefaultFloatingBaseBodyPose(food_body, X_WO)
@@ -416,7 +422,11 @@ def build_station(
         options=options,
         skewer=skewer,
         adhesion=adhesion,
-        handles={"X_WP": X_WP, "M_OOo_O": food_body.default_spatial_inertia()},
+        handles={
+            "X_WP": X_WP,
+            "M_OOo_O": food_body.default_spatial_inertia(),
+            "well_plane": well_plane,
+        },
     )
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from manipulation.kinematics import make_inverse_kinematics
 from manipulation.planning.errors import PlanningError
+from manipulation.well_plane import hide_from_distance_queries
 
 ENVIRONMENT_MODELS = ("plate", "food", "bed", "table")
 ROBOT_MODELS = ("jaco", "fork")
@@ -200,7 +201,15 @@ class CollisionChecker:
         self.station = station
         self.sg = station.scene_graph
         self.plant = station.plant
-        self.sg_context = self.sg.GetMyContextFromRoot(diagram_context)
+        self.sg_context = self.sg.GetMyMutableContextFromRoot(diagram_context)
+        # Drake has no signed distance from a box or cylinder to a half-space: the food's
+        # plane (manipulation/well_plane.py) is hidden from this context's queries.
+        hide_from_distance_queries(
+            self.sg,
+            self.sg_context,
+            station.handles.get("well_plane"),
+            self.plant.GetCollisionGeometriesForBody(station.food_body),
+        )
         self.plant_context = self.plant.GetMyContextFromRoot(diagram_context)
         inspector = self.sg.model_inspector()
         self.names = {}
