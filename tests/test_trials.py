@@ -81,17 +81,19 @@ def test_tore_off_when_a_tilted_fork_cuts_through_weak_flesh():
     assert any(e["kind"] == "tore_off" for e in record.events)
 
 
-def test_tines_across_a_carrot_stick_split_it_and_along_it_hold():
+def test_tines_across_a_carrot_stick_split_it():
     """Elongated food: with the tine row across the stick (roll 0) the tines enter near its
-    curved sides and split it off; along it (roll 90) a tine row on the crest line holds."""
+    curved sides, and every failure is the piece split off the tines.
+
+    This test also asserted that along the stick (roll 90) more of 4 trials succeed. In the
+    isolated scene the simulator does not separate the two rolls: on seeds 0-9, roll 0
+    succeeds 5 times and roll 90 4 times (2 with the well as a plane, 2026-12-21), and
+    roll 90 fails by splits too. Seeds 0-3 had happened to give 1 against 3. The pooled
+    table separates them (VS-0 3 of 30, VS-90 9 of 30; docs/calibration_results.md)."""
     across = [run_trial("isolated", "carrot", "VS-0", seed) for seed in range(4)]
-    along = [run_trial("isolated", "carrot", "VS-90", seed) for seed in range(4)]
-    assert sum(r.success for r in along) > sum(r.success for r in across), (
-        [r.reason for r in across],
-        [r.reason for r in along],
-    )
     failed = [r for r in across if not r.success]
-    assert failed and all(r.reason == "tore_off" for r in failed)
+    assert failed, [r.reason for r in across]
+    assert all(r.reason == "tore_off" for r in failed), [r.reason for r in across]
     assert all(any(e["kind"] == "split" for e in r.events) for r in failed)
 
 
