@@ -26,7 +26,7 @@ def _geometry_label(plant, inspector, geometry_id) -> str:
         return f"plate::{WELL_GEOMETRY}"
     body = plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id))
     model = plant.GetModelInstanceName(body.model_instance())
-    return f"{model}::{inspector.GetName(geometry_id).split('::')[-1]}"
+    return f"{model}::{name}"
 
 
 def contact_pairs(plant, scene_graph, plant_context) -> list[ContactPair]:

@@ -2,17 +2,16 @@
 
 The well is a rigid cylinder (models/plate/plate.urdf). Drake computes a compliant food's
 contact with a rigid *mesh* by clipping every food tetrahedron that crosses the surface
-against each of the mesh's triangles; the cylinder's top face is a few large triangles,
-whose bounding boxes cover the whole plate, so the bounding-volume hierarchy culls nothing
-and every step pays for it (a resting piece: ~2.3x the step's time of the same piece on a
-half-space, docs/benchmarks.md, "The well as a plane"). Against a half-space Drake slices
-each crossing tetrahedron once, in closed form. The food's well is therefore a half-space
-on the plate body at the cylinder's top, and the cylinder stays for everything else:
+against the mesh's triangles; against a half-space it slices each crossing tetrahedron
+once, in closed form. A piece at rest takes about half the step's time on the half-space,
+and no tessellation of the cylinder comes close (coarser triangles barely help, finer ones
+cost more: docs/benchmarks.md, "The well as a plane"). So the food meets a half-space at
+the cylinder's top, anchored in the world, and the cylinder stays for everything else:
 
 - the food touches the plane and not the cylinder;
-- the plane touches nothing but the food (the arm, the fork, the rim, the bed and the wall
-  keep the cylinder and their own geometry, so the planner's clearance queries, which
-  Drake cannot answer for a box or a cylinder against a half-space, are unchanged);
+- the plane touches nothing but the food (the arm, the fork, the rim and the bed keep the
+  cylinder and their own geometry, so the planner's clearance queries, which Drake cannot
+  answer for a box or a cylinder against a half-space, are unchanged);
 - a planning context hides the plane altogether (:func:`hide_from_distance_queries`).
 
 The surface is the same plane, so the contact is the same physics; what changes is how

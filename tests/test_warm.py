@@ -135,9 +135,8 @@ def test_a_simulation_context_carries_no_render_engine():
 
 def test_planning_contexts_carry_no_render_engine():
     """The planner's and the observation pose's IK's kept contexts on a camera station drop
-    the renderer too:
-    each of a plan's ~600 clearance queries would otherwise move the render engine's
-    geometry (planning took ~1.3x as long on a camera station as without a camera)."""
+    the renderer too: each of a plan's ~600 clearance queries would otherwise move the
+    render engine's geometry (planning took ~1.3x as long on a camera station)."""
     from manipulation.execute import run_observed_trial
 
     warm.clear()
