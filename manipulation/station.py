@@ -55,7 +55,7 @@ from manipulation.errors import ConfigError
 from manipulation.foods import FoodInstance
 from manipulation.scene_spec import PLATE_WELL_RADIUS_M, SceneSpec, food_surface_height_m
 from manipulation.skewer import SkewerConfig, SkewerModel
-from manipulation.well_plane import add_well_plane, filter_well_plane
+from manipulation.well_plane import add_well_plane, exclude_food_from_well, filter_well_plane
 
 RENDERER = "vtk"
 
@@ -172,7 +172,7 @@ class Station:
         scene_graph.ChangeShape(source, visual, shape)
         # A replaced proximity role loses its collision filters: the food meets the well's
         # plane again, not the well.
-        filter_well_plane(scene_graph, self.handles["well_plane"], [collision])
+        exclude_food_from_well(scene_graph, self.handles["well_plane"], [collision])
         diffuse = Rgba(*food.color_rgba)
         illustration = IllustrationProperties(inspector.GetIllustrationProperties(visual))
         illustration.UpdateProperty("phong", "diffuse", diffuse)

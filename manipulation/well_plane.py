@@ -117,8 +117,7 @@ def filter_well_plane(scene_graph, plane_and_well, food_geometries) -> None:
     nothing else."""
     if plane_and_well is None:
         return
-    plane, well = plane_and_well
-    food = GeometrySet(list(food_geometries))
+    plane, _ = plane_and_well
     inspector = scene_graph.model_inspector()
     others = [
         g
@@ -127,9 +126,23 @@ def filter_well_plane(scene_graph, plane_and_well, food_geometries) -> None:
         and g not in food_geometries
         and inspector.GetProximityProperties(g) is not None
     ]
-    declaration = CollisionFilterDeclaration()
-    declaration.ExcludeBetween(food, GeometrySet(well))
-    declaration.ExcludeBetween(GeometrySet(plane), GeometrySet(others))
+    declaration = CollisionFilterDeclaration().ExcludeBetween(
+        GeometrySet(plane), GeometrySet(others)
+    )
+    scene_graph.collision_filter_manager().Apply(declaration)
+    exclude_food_from_well(scene_graph, plane_and_well, food_geometries)
+
+
+def exclude_food_from_well(scene_graph, plane_and_well, food_geometries) -> None:
+    """The food does not meet the well's cylinder (it meets the plane). A kept station calls
+    this after each piece is loaded: replacing the food's proximity role drops the food's
+    own collision filters, while the plane's filters against everything else stay."""
+    if plane_and_well is None:
+        return
+    _, well = plane_and_well
+    declaration = CollisionFilterDeclaration().ExcludeBetween(
+        GeometrySet(list(food_geometries)), GeometrySet(well)
+    )
     scene_graph.collision_filter_manager().Apply(declaration)
 
 
