@@ -222,7 +222,12 @@ class SkewerModel:
     def update(self, root_context, t: float) -> list[SkewerEvent]:
         """Advance every tine's mechanics after a simulation step; returns new events."""
         pc = self.plant.GetMyMutableContextFromRoot(root_context)
-        contact = self.tine_forces_on_food(pc)
+        # Only a free tine reads its contact force (a tine inside has its contact filtered,
+        # a released one waits to be clear): without one the contact results are not read.
+        if any(tine.state == FREE for tine in self.tines):
+            contact = self.tine_forces_on_food(pc)
+        else:
+            contact = [np.zeros(3) for _ in self.geometry]
         kin = None  # read from the plant only when a tine needs it
         tines = zip(self.tines, contact, strict=True)
         if any(needs_kinematics(tine, f, self.config) for tine, f in tines):
