@@ -18,10 +18,11 @@ from manipulation.errors import BitesimError
 from manipulation.pools import WorkerPool
 
 RAY_MAX_RETRIES = 3  # a Ray task whose worker dies is run again this many times
-# Each trial leaves ~5 MB (~15 MB with the camera) in its worker that the garbage collector
-# cannot reach (reference cycles through Drake's C++ diagram objects), so a worker is
-# replaced after this many trials: <= 1.5 GB per worker, at ~1% of the time for the
-# restart (Drake import and the first render).
+# A worker is replaced after this many trials. It bounds what Drake's C++ objects may
+# leave behind: each trial once left ~15 MB (a diagram per trial); on kept stations a
+# worker's RSS stays at ~410 MB over 300 observed trials. The restart (Drake import, the
+# kept stations' builds and first renders) costs ~1%: never replacing a worker made a
+# 576-trial grid no faster (docs/benchmarks.md, "The grid against the issue's code").
 TRIALS_PER_WORKER = 100
 
 
