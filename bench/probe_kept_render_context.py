@@ -2,89 +2,121 @@
 
 ``trial_setup.observe`` creates a diagram context per observation, so the camera's render
 engine is cloned and renders its first image every time. The alternative probed here keeps
-one context per station and brings it to the loaded piece in place (the visual geometry's
-shape and perception role changed on the context, the plant's state reset). It prints the
-time per observation both ways and which observations differ, by how many pixels
-(docs/benchmarks.md, "The online loop's memory: the allocator, Python's heap, the renders").
+one context per station and brings it to each loaded piece in place: the food's visual
+shape and perception role are changed on the context, every time, so the food is always
+drawn last; the plant's state is reset. It renders there first after each load.
 
-    .venv/bin/python bench/probe_kept_render_context.py [--seeds 0,3]
+Each way runs in a process of its own, on the same observations in the same shuffled order.
+This matters because on a wall station the first render after a load differs by ulps from
+later ones (docs/benchmarks.md, "The grid against the issue's code"). The script prints the
+time per observation each way, and which observations differ and by how many pixels.
+
+    .venv/bin/python bench/probe_kept_render_context.py [--seeds 0,3] [--scenes wall ...]
 """
 
 from __future__ import annotations
 
 import argparse
 import random
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from pydrake.geometry import PerceptionProperties, Role, RoleAssign  # noqa: E402
-
-from manipulation.camera import render_rgbd  # noqa: E402
-from manipulation.foods import food_names  # noqa: E402
-from manipulation.kinematics import pregrasp_positions  # noqa: E402
-from manipulation.scene_spec import scene_names  # noqa: E402
-from manipulation.station import CameraConfig, StationOptions  # noqa: E402
-from manipulation.trial_setup import observe, setup_trial, station_for  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
 
 def kept_render_context(station):
     """The station's kept render context, brought to its loaded piece at the pre-grasp."""
+    from pydrake.geometry import PerceptionProperties, Role, RoleAssign
+
+    from manipulation.kinematics import pregrasp_positions
+
     handles = station.handles
     context = handles.get("probe_render_context")
     if context is None:
         context = handles["probe_render_context"] = station.create_context()
-    elif handles["probe_rendered_food"] is not station.food:
-        sg, plant = station.scene_graph, station.plant
-        sg_context = sg.GetMyMutableContextFromRoot(context)
-        source = plant.get_source_id()
-        visual = plant.GetVisualGeometriesForBody(station.food_body)[0]
-        perception = PerceptionProperties(sg.model_inspector().GetPerceptionProperties(visual))
-        sg.ChangeShape(sg_context, source, visual, station.food.shape_geometry())
-        sg.RemoveRole(sg_context, source, visual, Role.kPerception)
-        sg.AssignRole(sg_context, source, visual, perception, RoleAssign.kNew)
-    handles["probe_rendered_food"] = station.food
-    pc = station.plant.GetMyMutableContextFromRoot(context)
-    station.plant.SetDefaultContext(pc)
-    station.plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
+    sg, plant = station.scene_graph, station.plant
+    sg_context = sg.GetMyMutableContextFromRoot(context)
+    source = plant.get_source_id()
+    visual = plant.GetVisualGeometriesForBody(station.food_body)[0]
+    perception = PerceptionProperties(sg.model_inspector().GetPerceptionProperties(visual))
+    sg.ChangeShape(sg_context, source, visual, station.food.shape_geometry())
+    sg.RemoveRole(sg_context, source, visual, Role.kPerception)
+    sg.AssignRole(sg_context, source, visual, perception, RoleAssign.kNew)
+    pc = plant.GetMyMutableContextFromRoot(context)
+    plant.SetDefaultContext(pc)
+    plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
     return context
+
+
+def jobs(scenes, seeds):
+    """The observations, shuffled: a kept context sees pieces in no particular order."""
+    from manipulation.foods import food_names
+
+    out = [(sc, f, s) for sc in scenes for f in food_names() for s in seeds]
+    random.Random(1).shuffle(out)
+    return out
+
+
+def render_all(way: str, scenes, seeds, out: Path) -> None:
+    """Render every observation one way; save the images and the seconds per observation."""
+    from manipulation.camera import render_rgbd
+    from manipulation.station import CameraConfig, StationOptions
+    from manipulation.trial_setup import observe, setup_trial, station_for
+
+    options = StationOptions(camera=CameraConfig())
+    images, seconds = {}, 0.0
+    for scene, food, seed in jobs(scenes, seeds):
+        station = station_for(setup_trial(scene, food, seed), options)  # the load
+        tic = time.perf_counter()
+        if way == "fresh":
+            rgb, depth = observe(station)
+        else:
+            rgb, depth = render_rgbd(station, kept_render_context(station))
+        seconds += time.perf_counter() - tic
+        images[f"{scene}/{food}/{seed}/rgb"], images[f"{scene}/{food}/{seed}/depth"] = rgb, depth
+    np.savez(out, seconds=np.array(seconds), **images)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0,3")
+    ap.add_argument("--scenes", nargs="+", default=["isolated", "wall", "lettuce"])
+    ap.add_argument("--way", choices=["fresh", "kept"], help=argparse.SUPPRESS)
+    ap.add_argument("--out", help=argparse.SUPPRESS)
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
-    options = StationOptions(camera=CameraConfig())
-    jobs = [(sc, f, s) for sc in scene_names() for f in food_names() for s in seeds]
-    random.Random(1).shuffle(jobs)  # the kept context sees pieces in no particular order
-    differ, fresh_s, kept_s = [], 0.0, 0.0
-    for scene, food, seed in jobs:
-        station = station_for(setup_trial(scene, food, seed), options)
-        t0 = time.perf_counter()
-        rgb0, depth0 = (a.copy() for a in observe(station))
-        t1 = time.perf_counter()
-        rgb1, depth1 = (a.copy() for a in render_rgbd(station, kept_render_context(station)))
-        t2 = time.perf_counter()
-        fresh_s, kept_s = fresh_s + t1 - t0, kept_s + t2 - t1
-        same_depth = (depth0 == depth1) | (np.isnan(depth0) & np.isnan(depth1))
-        rgb_px = int((rgb0 != rgb1).any(axis=-1).sum())
-        depth_px = int((~same_depth).sum())
+    if args.way:  # one way, in this process
+        render_all(args.way, args.scenes, seeds, Path(args.out))
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        result = {}
+        for way in ("fresh", "kept"):
+            out = Path(tmp) / f"{way}.npz"
+            cmd = [sys.executable, __file__, "--way", way, "--out", str(out),
+                   "--seeds", args.seeds, "--scenes", *args.scenes]  # fmt: skip
+            subprocess.run(cmd, check=True)
+            result[way] = dict(np.load(out))
+    fresh, kept = result["fresh"], result["kept"]
+    observations = jobs(args.scenes, seeds)
+    n = len(observations)
+    print(f"{n} observations: fresh context {1000 * fresh['seconds'] / n:.1f} ms, kept context "
+          f"{1000 * kept['seconds'] / n:.1f} ms per observation")  # fmt: skip
+    differ = {scene: 0 for scene in args.scenes}
+    for scene, food, seed in observations:
+        key = f"{scene}/{food}/{seed}"
+        rgb_px = int((fresh[key + "/rgb"] != kept[key + "/rgb"]).any(axis=-1).sum())
+        d0, d1 = fresh[key + "/depth"], kept[key + "/depth"]
+        depth_px = int((~((d0 == d1) | (np.isnan(d0) & np.isnan(d1)))).sum())
         if rgb_px or depth_px:
-            gap = float(np.nanmax(np.abs(depth0 - depth1)))
-            differ.append((scene, food, seed, rgb_px, depth_px, gap))
-    n = len(jobs)
-    print(f"{n} observations: fresh context {1000 * fresh_s / n:.1f} ms, kept context "
-          f"{1000 * kept_s / n:.1f} ms per observation; {len(differ)} differ")  # fmt: skip
-    for scene, food, seed, rgb_px, depth_px, gap in differ:
-        print(f"  {scene} {food} seed {seed}: {rgb_px} RGB px, {depth_px} depth px "
-              f"(largest {gap:.1e} m)")  # fmt: skip
-    by_scene = {sc: sum(d[0] == sc for d in differ) for sc in scene_names()}
-    print("differing, by scene:", by_scene)
+            differ[scene] += 1
+            print(f"  {key}: {rgb_px} RGB px, {depth_px} depth px")
+    print("observations that differ, by scene:", differ)
 
 
 if __name__ == "__main__":

@@ -138,6 +138,38 @@ class Station:
             self.skewer.reset(context)
         return context
 
+    def render_context(self):
+        """The station's kept context to render on, at the default state with the loaded
+        piece's visual (the station needs a camera).
+
+        One context per station, made on first use: a new context would clone the render
+        engine and pay its first render (~110 ms an observation, against ~18 ms here). Its
+        copy of the geometry does not follow :meth:`load_food`'s model changes, so the food's
+        visual shape and perception role are set on it at every call; the food is then
+        always the last geometry the engine draws, whatever it drew before. Rendered first
+        after each load, it gives a new context's images bit for bit, but where two surfaces
+        meet at one depth (a leaf lying in the lettuce bed), whose pixel wins follows the
+        draw order (docs/benchmarks.md, "The kept render context, adopted"). For rendering
+        only: its collision geometry and the food's mass stay those of the first piece.
+        """
+        if self.camera is None:
+            raise ValueError("this station was built without a camera (StationOptions.camera=None)")
+        context = self.handles.get("render_context")
+        if context is None:
+            context = self.handles["render_context"] = self.diagram.CreateDefaultContext()
+        scene_graph, plant = self.scene_graph, self.plant
+        sg_context = scene_graph.GetMyMutableContextFromRoot(context)
+        source = plant.get_source_id()
+        visual = plant.GetVisualGeometriesForBody(self.food_body)[0]
+        perception = scene_graph.model_inspector().GetPerceptionProperties(visual)
+        scene_graph.ChangeShape(sg_context, source, visual, self.food.shape_geometry())
+        scene_graph.RemoveRole(sg_context, source, visual, Role.kPerception)
+        scene_graph.AssignRole(
+            sg_context, source, visual, PerceptionProperties(perception), RoleAssign.kNew
+        )
+        plant.SetDefaultContext(plant.GetMyMutableContextFromRoot(context))
+        return context
+
     def load_food(self, food: FoodInstance, X_PO: RigidTransform) -> None:
         """Put another piece at X_PO in place of this station's food, as if built for it.
 

@@ -86,9 +86,10 @@ def perceived_pose(station: Station, seed: int, noise: PerceptionNoise | None = 
 
 def observe(station: Station) -> tuple[np.ndarray, np.ndarray]:
     """The wrist camera's (rgb, depth) at the observation pose above the food, before any
-    contact (the station needs a camera)."""
-    context = station.create_context()
-    pc = station.plant.GetMyContextFromRoot(context)
+    contact (the station needs a camera), rendered on the station's kept render context
+    (:meth:`Station.render_context`)."""
+    context = station.render_context()
+    pc = station.plant.GetMyMutableContextFromRoot(context)
     station.plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
     return render_rgbd(station, context)
 
