@@ -146,3 +146,34 @@ def test_planning_contexts_carry_no_render_engine():
     for context in (station.handles["planning_cache"]["context"], station.handles["ik_context"]):
         assert sg.RendererCount(sg.GetMyContextFromRoot(context)) == 0
     warm.clear()
+
+
+def test_a_station_renders_on_one_kept_context_that_follows_the_loaded_piece():
+    """``observe`` renders on the station's one kept render context. After another piece is
+    loaded, that context shows the new piece: the same images as a station built for it."""
+    from manipulation.station import CameraConfig
+    from manipulation.trial_setup import observe
+
+    spec = load_scene("wall")
+    apple, kiwi = nominal_food(get_food("apple")), nominal_food(get_food("kiwi"))
+    options = StationOptions(camera=CameraConfig())
+    pose = sample_food_pose(spec, kiwi, np.random.default_rng(3))
+    station = build_station(spec, apple, sample_food_pose(spec, apple, np.random.default_rng(3)),
+                            options)  # fmt: skip
+    observe(station)
+    context = station.handles["render_context"]
+    station.load_food(kiwi, pose)
+    rgb, depth = observe(station)
+    assert station.handles["render_context"] is context
+    rgb_fresh, depth_fresh = observe(build_station(spec, kiwi, pose, options))
+    assert np.array_equal(rgb, rgb_fresh)
+    assert np.array_equal(depth, depth_fresh, equal_nan=True)
+
+
+def test_a_station_without_a_camera_has_no_render_context():
+    spec = load_scene("isolated")
+    apple = nominal_food(get_food("apple"))
+    pose = sample_food_pose(spec, apple, np.random.default_rng(0))
+    station = build_station(spec, apple, pose, StationOptions(camera=None))
+    with pytest.raises(ValueError, match="without a camera"):
+        station.render_context()
