@@ -1,10 +1,10 @@
 """Observations rendered on a context kept per station against a fresh context each time.
 
-``trial_setup.observe`` creates a diagram context per observation, so the camera's render
-engine is cloned and renders its first image every time. The alternative probed here keeps
-one context per station and brings it to each loaded piece in place: the food's visual
-shape and perception role are changed on the context, every time, so the food is always
-drawn last; the plant's state is reset. It renders there first after each load.
+Before 2a19a7a, ``trial_setup.observe`` created a diagram context per observation, so the
+camera's render engine was cloned and rendered its first image every time. It now renders on
+``Station.render_context()``: one context per station, brought to each loaded piece in
+place (the food's visual shape and perception role set on the context at every call, so the
+food is always drawn last; the plant's state reset), first after each load.
 
 Each way runs in a process of its own, on the same observations in the same shuffled order.
 This matters because on a wall station the first render after a load differs by ulps from
@@ -30,30 +30,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
-def kept_render_context(station):
-    """The station's kept render context, brought to its loaded piece at the pre-grasp."""
-    from pydrake.geometry import PerceptionProperties, Role, RoleAssign
-
-    from manipulation.kinematics import pregrasp_positions
-
-    handles = station.handles
-    context = handles.get("probe_render_context")
-    if context is None:
-        context = handles["probe_render_context"] = station.create_context()
-    sg, plant = station.scene_graph, station.plant
-    sg_context = sg.GetMyMutableContextFromRoot(context)
-    source = plant.get_source_id()
-    visual = plant.GetVisualGeometriesForBody(station.food_body)[0]
-    perception = PerceptionProperties(sg.model_inspector().GetPerceptionProperties(visual))
-    sg.ChangeShape(sg_context, source, visual, station.food.shape_geometry())
-    sg.RemoveRole(sg_context, source, visual, Role.kPerception)
-    sg.AssignRole(sg_context, source, visual, perception, RoleAssign.kNew)
-    pc = plant.GetMyMutableContextFromRoot(context)
-    plant.SetDefaultContext(pc)
-    plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
-    return context
-
-
 def jobs(scenes, seeds):
     """The observations, shuffled: a kept context sees pieces in no particular order."""
     from manipulation.foods import food_names
@@ -66,6 +42,7 @@ def jobs(scenes, seeds):
 def render_all(way: str, scenes, seeds, out: Path) -> None:
     """Render every observation one way; save the images and the seconds per observation."""
     from manipulation.camera import render_rgbd
+    from manipulation.kinematics import pregrasp_positions
     from manipulation.station import CameraConfig, StationOptions
     from manipulation.trial_setup import observe, setup_trial, station_for
 
@@ -74,10 +51,13 @@ def render_all(way: str, scenes, seeds, out: Path) -> None:
     for scene, food, seed in jobs(scenes, seeds):
         station = station_for(setup_trial(scene, food, seed), options)  # the load
         tic = time.perf_counter()
-        if way == "fresh":
+        if way == "fresh":  # a new context per observation, as before 2a19a7a
+            context = station.create_context()
+            pc = station.plant.GetMyMutableContextFromRoot(context)
+            station.plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))
+            rgb, depth = render_rgbd(station, context)
+        else:  # the station's kept render context (Station.render_context)
             rgb, depth = observe(station)
-        else:
-            rgb, depth = render_rgbd(station, kept_render_context(station))
         seconds += time.perf_counter() - tic
         images[f"{scene}/{food}/{seed}/rgb"], images[f"{scene}/{food}/{seed}/depth"] = rgb, depth
     np.savez(out, seconds=np.array(seconds), **images)
