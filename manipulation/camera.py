@@ -7,13 +7,18 @@ from pathlib import Path
 import numpy as np
 
 
+def require_camera(station) -> None:
+    """Refuse a station built without the wrist camera (nothing to render)."""
+    if station.camera is None:
+        raise ValueError("this station was built without a camera (StationOptions.camera=None)")
+
+
 def render_rgbd(station, context) -> tuple[np.ndarray, np.ndarray]:
     """The camera's current RGB (H x W x 3, uint8) and depth (H x W, float32 m) images.
 
     Depth outside the camera's depth range is +inf (Drake's convention).
     """
-    if station.camera is None:
-        raise ValueError("this station was built without a camera (StationOptions.camera=None)")
+    require_camera(station)
     sensor_context = station.camera.GetMyContextFromRoot(context)
     rgba = station.camera.color_image_output_port().Eval(sensor_context).data
     depth = station.camera.depth_image_32F_output_port().Eval(sensor_context).data

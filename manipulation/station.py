@@ -51,6 +51,7 @@ from manipulation.adhesion import (
 from manipulation.arm import ArmConfig, ArmDrive
 from manipulation.assets import make_parser
 from manipulation.backing import Backing, CompliantSupport
+from manipulation.camera import require_camera
 from manipulation.errors import ConfigError
 from manipulation.foods import FoodInstance
 from manipulation.scene_spec import PLATE_WELL_RADIUS_M, SceneSpec, food_surface_height_m
@@ -152,8 +153,7 @@ class Station:
         draw order (docs/benchmarks.md, "The kept render context, adopted"). For rendering
         only: its collision geometry and the food's mass stay those of the first piece.
         """
-        if self.camera is None:
-            raise ValueError("this station was built without a camera (StationOptions.camera=None)")
+        require_camera(self)
         context = self.handles.get("render_context")
         if context is None:
             context = self.handles["render_context"] = self.diagram.CreateDefaultContext()
