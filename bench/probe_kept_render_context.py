@@ -6,6 +6,10 @@ camera's render engine was cloned and rendered its first image every time. It no
 place (the food's visual shape and perception role set on the context at every call, so the
 food is always drawn last; the plant's state reset), first after each load.
 
+Since the render engine is handed from SceneGraph's model to the kept context (the first
+context without a renderer does it, ``Station.create_context``), the fresh way's context
+gets an engine of its own, added to the context, no longer a clone of the model's.
+
 Each way runs in a process of its own, on the same observations in the same shuffled order.
 This matters because on a wall station the first render after a load differs by ulps from
 later ones (docs/benchmarks.md, "The grid against the issue's code"). The script prints the
@@ -51,7 +55,7 @@ def render_all(way: str, scenes, seeds, out: Path) -> None:
     for scene, food, seed in jobs(scenes, seeds):
         station = station_for(setup_trial(scene, food, seed), options)  # the load
         tic = time.perf_counter()
-        if way == "fresh":  # a new context per observation, as before 2a19a7a
+        if way == "fresh":  # a new context per observation (as before 2a19a7a; its own engine)
             context = station.create_context()
             pc = station.plant.GetMyMutableContextFromRoot(context)
             station.plant.SetPositions(pc, station.arm_instance, pregrasp_positions(station))

@@ -123,15 +123,24 @@ class Station:
     def create_context(self, render: bool = True):
         """A fresh diagram context at the default state (arm at ready, food at X_WO).
 
-        ``render=False`` removes the camera's render engine from this context's copy of the
-        geometry (a no-op without a camera): the context cannot render, and SceneGraph no
-        longer moves the engine's geometry at every contact query (+25-35% of a trial's
-        simulation on a camera station). Physics is unchanged.
+        ``render=False`` gives a context without the camera's render engine: it cannot
+        render, SceneGraph does not move an engine's geometry at every contact query
+        (+25-35% of a trial's simulation on a camera station), and it is made without
+        cloning an engine (~1 ms against ~18 ms: the first such context hands the model's
+        engine to the kept render context, :meth:`render_context`, and removes it from the
+        model). ``render=True`` on a camera station gives one with an engine: the model's
+        (cloned) while the model still has it, else a new one added to the context, whose
+        images may differ from the kept context's by a few pixels where two surfaces meet
+        at one depth (draw order). Physics is the same either way.
         """
+        if not render:
+            self._hand_over_renderer()
         context = self.diagram.CreateDefaultContext()
-        if not render and self.camera is not None:
-            sg_context = self.scene_graph.GetMyMutableContextFromRoot(context)
-            self.scene_graph.RemoveRenderer(sg_context, RENDERER)
+        sg_context = self.scene_graph.GetMyMutableContextFromRoot(context)
+        scene_graph = self.scene_graph
+        if render and self.camera is not None and not scene_graph.HasRenderer(sg_context, RENDERER):
+            engine = MakeRenderEngineVtk(RenderEngineVtkParams())
+            scene_graph.AddRenderer(sg_context, RENDERER, engine)
         # The food's mass is a context parameter: a reused station (load_food) sets it here.
         pc = self.plant.GetMyMutableContextFromRoot(context)
         self.food_body.SetSpatialInertiaInBodyFrame(pc, self.handles["M_OOo_O"])
@@ -139,13 +148,24 @@ class Station:
             self.skewer.reset(context)
         return context
 
+    def _hand_over_renderer(self) -> None:
+        """Make the kept render context (it clones the model's render engine), then remove
+        the engine from SceneGraph's model, so that no later context clones it. Once per
+        camera station; a no-op without a camera."""
+        if self.camera is None or "render_context" in self.handles:
+            return
+        self.handles["render_context"] = self.diagram.CreateDefaultContext()
+        self.scene_graph.RemoveRenderer(RENDERER)
+
     def render_context(self):
         """The station's kept context to render on, at the default state with the loaded
         piece's visual (the station needs a camera).
 
-        One context per station, made on first use: a new context would clone the render
-        engine and pay its first render (~110 ms an observation, against ~18 ms here). Its
-        copy of the geometry does not follow :meth:`load_food`'s model changes, so the food's
+        One context per station, made on first use (or by the station's first context
+        without a renderer, :meth:`create_context`), the only one that clones the model's
+        render engine: a new context would clone it and pay its first render (~110 ms an
+        observation, against ~18 ms here). Its copy of the geometry does not follow
+        :meth:`load_food`'s model changes, so the food's
         visual shape and perception role are set on it at every call; the food is then
         always the last geometry the engine draws, whatever it drew before. Rendered first
         after each load, it gives a new context's images bit for bit, but where two surfaces
@@ -154,9 +174,8 @@ class Station:
         only: its collision geometry and the food's mass stay those of the first piece.
         """
         require_camera(self)
-        context = self.handles.get("render_context")
-        if context is None:
-            context = self.handles["render_context"] = self.diagram.CreateDefaultContext()
+        self._hand_over_renderer()
+        context = self.handles["render_context"]
         scene_graph, plant = self.scene_graph, self.plant
         sg_context = scene_graph.GetMyMutableContextFromRoot(context)
         source = plant.get_source_id()

@@ -119,18 +119,35 @@ def test_look_then_act_loads_each_piece_into_one_station(scene, food, action, se
 
 
 def test_a_simulation_context_carries_no_render_engine():
-    """The trial's context drops the camera's renderer (its geometry would be moved at every
-    contact query); a rendering context keeps it. Physics is the same: the shipped-dataset
-    test re-simulates on camera stations and compares every record field."""
-    from manipulation.station import CameraConfig
+    """The trial's context has no renderer (its geometry would be moved at every contact
+    query, and cloning it costs ~18 ms a context); a rendering context has one. The first
+    context without one hands the model's engine to the kept render context, which still
+    renders the piece as a fresh build does. Physics is the same: the shipped-dataset test
+    re-simulates on camera stations and compares every record field."""
+    from manipulation.station import RENDERER, CameraConfig
+    from manipulation.trial_setup import observe
 
     spec = load_scene("isolated")
     food = nominal_food(get_food("apple"))
     X_PO = sample_food_pose(spec, food, np.random.default_rng(0))
-    station = build_station(spec, food, X_PO, StationOptions(camera=CameraConfig()))
+    options = StationOptions(camera=CameraConfig())
+    station = build_station(spec, food, X_PO, options)
     sg = station.scene_graph
-    assert sg.RendererCount(sg.GetMyContextFromRoot(station.create_context())) == 1
-    assert sg.RendererCount(sg.GetMyContextFromRoot(station.create_context(render=False))) == 0
+
+    def renderers(context) -> int:
+        return sg.RendererCount(sg.GetMyContextFromRoot(context))
+
+    assert renderers(station.create_context()) == 1
+    assert sg.HasRenderer(RENDERER)  # the model keeps its engine until it is handed over
+    assert renderers(station.create_context(render=False)) == 0
+    assert not sg.HasRenderer(RENDERER)
+    assert renderers(station.handles["render_context"]) == 1
+    assert renderers(station.create_context(render=False)) == 0
+    assert renderers(station.create_context()) == 1  # an engine of its own
+    rgb, depth = observe(station)
+    rgb_fresh, depth_fresh = observe(build_station(spec, food, X_PO, options))
+    assert np.array_equal(rgb, rgb_fresh)
+    assert np.array_equal(depth, depth_fresh, equal_nan=True)
 
 
 def test_planning_contexts_carry_no_render_engine():
