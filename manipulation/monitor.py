@@ -10,6 +10,7 @@ whole hold. :func:`failure_reason` names a failure from the skewer's history.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,16 +80,22 @@ class AcquisitionMonitor:
         self._p_FO_start = None
         self.held_since: float | None = None
         self.diverged = False
+        # Where the food's translational velocity v_WO sits in the plant's state [q; v]:
+        # the last three velocities of its floating joint (w_WO, v_WO), both in W.
+        v0 = self._plant.num_positions() + self._food.floating_velocities_start_in_v() + 3
+        self._v_WO = slice(v0, v0 + 3)
 
     def check_divergence(self, pc) -> bool:
         """Whether the state after this step is non-finite or the food flies off; a
         diverged run is never a success."""
+        # Read from the state itself: evaluating the body's velocity would compute the
+        # kinematics here (~50 us a step in all, against ~15 us).
         state = self._plant.GetPositionsAndVelocities(pc)
-        V_WO = self._food.EvalSpatialVelocityInWorld(pc)
-        if (
-            not np.all(np.isfinite(state))
-            or np.linalg.norm(V_WO.translational()) > self.criteria.max_food_speed_m_s
-        ):
+        vx, vy, vz = state[self._v_WO].tolist()
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        # A finite sum has finite terms; only a sum that is not finite needs the exact test.
+        finite = math.isfinite(sum(state.tolist())) or bool(np.isfinite(state).all())
+        if not (finite and speed <= self.criteria.max_food_speed_m_s):
             self.diverged = True
         return self.diverged
 
