@@ -43,6 +43,7 @@ query).
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
@@ -65,6 +66,11 @@ from manipulation.tines import (
     step_row,
     step_tine,
 )
+
+# How far beyond their bounding spheres the tines must be from the food for a step to skip
+# the contact results: far more than the hydroelastic margin (0.1 mm) and than a step's
+# travel of the tines (< 1 mm at 5 ms), and the contact results lag the state by a step.
+CLEARANCE_M = 0.01
 
 __all__ = [
     "FREE",
@@ -147,6 +153,7 @@ class SkewerModel:
         """Model this piece of food (the body stays the same; see Station.load_food)."""
         self.food = food
         self.mechanics = FoodMechanics.of(food, self.config, self._backing)
+        self._food_radius_m = float(np.max(np.linalg.norm(food.surface_points(), axis=1)))
 
     @classmethod
     def add_to_plant(cls, plant, scene_graph, fork_body, food_body, food, config=None):
@@ -179,6 +186,13 @@ class SkewerModel:
             model.constraint_ids.append(ids)
             model.tines.append(TineState())
         model._tine_of_geometry = {gid: i for i, gid in enumerate(model.geometry_ids)}
+        # Each tine box's centre (F) and half-diagonal: a sphere around it, for clear_of_food.
+        model._tine_centres_F = np.array(
+            [g.tip_F - g.axis_F * g.length_m / 2 for g in model.geometry]
+        )
+        model._tine_radius_m = max(
+            math.sqrt(g.width_m**2 + g.thickness_m**2 + g.length_m**2) / 2 for g in model.geometry
+        )
         return model
 
     # -- per-trial state -------------------------------------------------------------
@@ -219,9 +233,24 @@ class SkewerModel:
                 forces[k] += f if sign > 0 else -f
         return forces
 
+    def clear_of_food(self, plant_context) -> bool:
+        """Whether every tine is free, has not met the food since it was last clear of it,
+        and lies more than ``CLEARANCE_M`` from it (bounding spheres): then no tine touches
+        the food, and a step of the mechanics would change nothing."""
+        for tine in self.tines:
+            if tine.state != FREE or tine.entry_O is not None:
+                return False
+        X_WF = self.fork_body.EvalPoseInWorld(plant_context)
+        p_WO = self.food_body.EvalPoseInWorld(plant_context).translation()
+        p_WC = self._tine_centres_F @ X_WF.rotation().matrix().T + X_WF.translation()
+        reach = self._food_radius_m + self._tine_radius_m + CLEARANCE_M
+        return bool(np.min(np.sum((p_WC - p_WO) ** 2, axis=1)) > reach * reach)
+
     def update(self, root_context, t: float) -> list[SkewerEvent]:
         """Advance every tine's mechanics after a simulation step; returns new events."""
         pc = self.plant.GetMyMutableContextFromRoot(root_context)
+        if self.clear_of_food(pc):  # the contact results need not be read (~50 us)
+            return []
         # Only a free tine reads its contact force (a tine inside has its contact filtered,
         # a released one waits to be clear): without one the contact results are not read.
         if any(tine.state == FREE for tine in self.tines):
@@ -282,12 +311,13 @@ class SkewerModel:
 
     def _write_rods(self, pc, i: int) -> None:
         cfg, geom, tine = self.config, self.geometry[i], self.tines[i]
+        fork, food = self.fork_body.index(), self.food_body.index()
+        A_upper = tine.A_F - cfg.moment_lever_m * geom.axis_F
         for cid, (direction, upper) in zip(self.constraint_ids[i], geom.rods, strict=True):
-            A = tine.A_F - cfg.moment_lever_m * geom.axis_F if upper else tine.A_F
             params = DistanceConstraintParams(
-                self.fork_body.index(),
-                A + cfg.rod_lever_m * direction,
-                self.food_body.index(),
+                fork,
+                (A_upper if upper else tine.A_F) + cfg.rod_lever_m * direction,
+                food,
                 tine.Q2_O if upper else tine.Q_O,
                 cfg.rod_lever_m,
                 cfg.rod_stiffness_n_m,

@@ -166,3 +166,30 @@ def test_a_settled_failure_ends_early_with_the_same_outcome(monkeypatch):
         k: v for k, v in b.items() if k not in measured_later
     }
     assert early["final_height_mm"] == pytest.approx(whole["final_height_mm"], abs=0.5)
+
+
+@pytest.mark.parametrize(
+    "scene, food, action", [("isolated", "apple", "TA-0"), ("lettuce", "spinach", "VS-90")]
+)
+def test_the_skewer_skips_only_steps_in_which_no_tine_touches_the_food(
+    monkeypatch, scene, food, action
+):
+    """When ``clear_of_food`` lets a step skip the mechanics, every tine's contact force on
+    the food is exactly zero: the skipped step would have changed nothing."""
+    from manipulation.skewer import SkewerModel
+
+    clear_of_food = SkewerModel.clear_of_food
+    seen = {True: 0, False: 0}
+
+    def checked(self, plant_context):
+        clear = clear_of_food(self, plant_context)
+        if clear:
+            forces = self.tine_forces_on_food(plant_context)
+            assert all(not f.any() for f in forces), forces
+        seen[clear] += 1
+        return clear
+
+    monkeypatch.setattr(SkewerModel, "clear_of_food", checked)
+    record = run_trial(scene, food, action, 2)
+    assert record.tines_punctured or record.events  # the tines did reach the food
+    assert seen[True] > 50 and seen[False] > 50, seen
