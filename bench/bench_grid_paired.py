@@ -7,7 +7,7 @@ two datasets are the same bit for bit: every column of ``trials.parquet`` but th
 clocks (the plan's timings too) and every image array. The machine must be otherwise idle.
 
     .venv/bin/python bench/bench_grid_paired.py --reference REV [--foods apple banana grape]
-        [--trials 1] [--rounds 2] [--workers 2]
+        [--trials 1] [--rounds 2] [--workers 2] [--keep DIR] [--compare-with data/dataset]
 """
 
 from __future__ import annotations
@@ -88,11 +88,17 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--keep", type=Path, help="make the datasets in this (new) directory, "
+                    "and keep them (default: a temporary one)")  # fmt: skip
+    ap.add_argument("--compare-with", type=Path, help="also compare this tree's datasets "
+                    "with this one (e.g. data/dataset, for the full default grid)")  # fmt: skip
     args = ap.parse_args()
     sys.path.insert(0, str(ROOT))
     rows = []
+    if args.keep is not None:
+        args.keep.mkdir(parents=True, exist_ok=False)
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
+        tmp = Path(tmp) if args.keep is None else args.keep.resolve()
         ref = tmp / "reference"
         subprocess.run(["git", "worktree", "add", "--detach", "-q", str(ref), args.reference],
                        cwd=ROOT, check=True)  # fmt: skip
@@ -103,6 +109,10 @@ def main() -> None:
                 for name, code in ways if r % 2 else ways[::-1]:
                     walls[name] = make_grid(code, tmp / f"{name}_{r}".replace(" ", "_"), args)
                 diff = differences(tmp / f"reference_{r}", tmp / f"this_tree_{r}")
+                if args.compare_with is not None:
+                    other = differences(args.compare_with, tmp / f"this_tree_{r}")
+                    diff.append(f"this tree against {args.compare_with}: "
+                                f"{'; '.join(other) or 'nothing differs'}")  # fmt: skip
                 rows.append((r, walls["reference"], walls["this tree"], diff))
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(ref)], cwd=ROOT,
