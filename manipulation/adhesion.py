@@ -20,7 +20,10 @@ does not depend on how far Drake's hydroelastic contact lets the piece sink into
 (micrometres), so a piece tilted by a fraction of a degree stays wetted, and one lifted by
 an edge is released progressively, as a peeled film is. A discrete-state LeafSystem latches
 the force from the food's pose at the start of each step and feeds it to the plant's
-applied-spatial-force input.
+applied-spatial-force input. It keeps its last evaluation with the distance every test in
+it (facing, reach, footprint) is from its threshold; while the piece has moved less than
+that (a resting piece, most steps), the same samples are wetted and the kept value is
+the film's, bit for bit.
 """
 
 from __future__ import annotations
@@ -138,6 +141,14 @@ class FilmSupport:
             return (np.abs(xy_P[:, 0]) <= hx) & (np.abs(xy_P[:, 1]) <= hy)
         return xy_P[:, 0] ** 2 + xy_P[:, 1] ** 2 <= self.radius_m**2
 
+    def edge_distance(self, xy_P: np.ndarray) -> np.ndarray:
+        """How far each point (N x 2, plate frame) must move for :meth:`covers` to change
+        (at least; for the rectangle, the nearer of its two pairs of edges)."""
+        if self.half_size_m is not None:
+            hx, hy = self.half_size_m
+            return np.minimum(np.abs(hx - np.abs(xy_P[:, 0])), np.abs(hy - np.abs(xy_P[:, 1])))
+        return np.abs(self.radius_m - np.hypot(xy_P[:, 0], xy_P[:, 1]))
+
 
 def _rotation(q_wxyz) -> np.ndarray:
     """R_WB of the body orientation given as a (not necessarily unit) quaternion [w, x, y, z]."""
@@ -153,6 +164,46 @@ def _rotation(q_wxyz) -> np.ndarray:
     )
 
 
+def _unit(q_wxyz) -> tuple[float, float, float, float]:
+    w, x, y, z = q_wxyz
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    return w / n, x / n, y / n, z / n
+
+
+# Rounding in the film's arithmetic is ~1e-17 m on a piece's ~0.1 m; the slack is this much
+# smaller than the margins computed, so a rounding can never flip a test the slack covers.
+SLACK_ROUNDING = 1e-9
+
+
+@dataclass(frozen=True)
+class _Evaluation:
+    """The film's value at one food pose, and how far the pose may move before the wetted
+    samples can change: ``slack_m`` for a sample's position, ``slack_cos`` for a facet's
+    facing test (n . z_P, moved at most by the rotation's 2 sin(angle / 2))."""
+
+    q_wxyz: tuple[float, float, float, float]  # unit
+    p_WO: tuple[float, float, float]
+    slack_m: float
+    slack_cos: float
+    value: np.ndarray
+
+    def holds_at(self, q_wxyz, p_WO, radius_m: float) -> bool:
+        """Whether the pose (q_wxyz, p_WO; sequences of floats) is within the slack: then
+        every sample's tests give what they gave here, so the film's value is this one, bit
+        for bit."""
+        w0, x0, y0, z0 = self.q_wxyz
+        w, x, y, z = _unit(q_wxyz)
+        # The vector part of conj(q0) * q: its norm is sin(angle / 2) of the rotation between.
+        vx = w0 * x - w * x0 - (y0 * z - z0 * y)
+        vy = w0 * y - w * y0 - (z0 * x - x0 * z)
+        vz = w0 * z - w * z0 - (x0 * y - y0 * x)
+        turn = 2.0 * math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin(angle / 2)
+        (px, py, pz), (px0, py0, pz0) = p_WO, self.p_WO
+        dx, dy, dz = px - px0, py - py0, pz - pz0
+        shift = math.sqrt(dx * dx + dy * dy + dz * dz) + turn * radius_m
+        return shift < self.slack_m and turn < self.slack_cos
+
+
 class WetAdhesion(LeafSystem):
     """Latches the film's pull on the food from its pose at the start of each step."""
 
@@ -166,6 +217,9 @@ class WetAdhesion(LeafSystem):
         self._R_PW = np.array(X_WP.rotation().matrix()).T
         self._p_WP = np.array(X_WP.translation())
         self._n_W = self._R_PW[2]  # the plate's normal, in W
+        self._n_W_tuple = tuple(self._n_W.tolist())
+        self._p_WP_tuple = tuple(self._p_WP.tolist())
+        self._output_key, self._output_value = None, None
         self._all_supports = list(supports)
         self.set_food(face, food_fraction, reach_m)
         self._pressure = config.film_pressure_pa
@@ -197,6 +251,8 @@ class WetAdhesion(LeafSystem):
         radius = float(np.max(np.linalg.norm(face.p_O, axis=1))) if len(face.p_O) else 0.0
         top = max((s.height_P_m for s in self._supports), default=-np.inf)
         self._dry_above_P_m = top + self._reach + radius + 1e-6
+        self._radius_m = radius
+        self._last: _Evaluation | None = None  # the last full evaluation, for this piece
 
     @property
     def face(self) -> FaceSamples:
@@ -215,39 +271,65 @@ class WetAdhesion(LeafSystem):
     def wetted(self, q_wxyz, p_WO) -> tuple[np.ndarray, np.ndarray]:
         """(indices of the wetted surface samples, their wetted fractions) at the food pose
         (quaternion wxyz, p_WO)."""
+        index, fraction, _, _ = self._wetted_with_slack(q_wxyz, p_WO)
+        return index, fraction
+
+    def _wetted_with_slack(self, q_wxyz, p_WO):
+        """:meth:`wetted`, and (slack_m, slack_cos): how far its tests are from changing
+        (see :class:`_Evaluation`)."""
         face = self._face
         R_PO = self._R_PW @ _rotation(q_wxyz)
-        facing = face.facet_normals_O @ R_PO[2] <= -self._facing_cos
+        facing_test = face.facet_normals_O @ R_PO[2]
+        facing = facing_test <= -self._facing_cos
+        slack_cos = float(np.min(np.abs(facing_test + self._facing_cos))) - SLACK_ROUNDING
         candidates = np.flatnonzero(facing[face.facet])
         if candidates.size == 0:
-            return candidates, np.zeros(0)
+            return candidates, np.zeros(0), math.inf, slack_cos
         p_PO = self._R_PW @ (np.asarray(p_WO, dtype=float) - self._p_WP)
         p_P = face.p_O[candidates] @ R_PO.T + p_PO
         fraction = np.zeros(candidates.size)
+        slack_m = math.inf
         for support in self._supports:
-            wet = (p_P[:, 2] - support.height_P_m <= self._reach) & support.covers(p_P[:, :2])
+            height = p_P[:, 2] - support.height_P_m
+            wet = (height <= self._reach) & support.covers(p_P[:, :2])
             fraction = np.where(wet, np.maximum(fraction, support.wet_fraction), fraction)
+            margin = np.minimum(np.abs(self._reach - height), support.edge_distance(p_P[:, :2]))
+            slack_m = min(slack_m, float(np.min(margin)))
         keep = fraction > 0.0
-        return candidates[keep], fraction[keep] * self._food_fraction
+        index, fraction = candidates[keep], fraction[keep] * self._food_fraction
+        return index, fraction, slack_m - SLACK_ROUNDING, slack_cos
 
     def _update(self, context, discrete_state) -> None:
         q = self._food_state.Eval(context)
         value = np.zeros(6)
-        if self._R_PW[2] @ (q[4:7] - self._p_WP) > self._dry_above_P_m:
+        pose = q[:7].tolist()  # floats: cheaper than numpy for these few operations
+        (nx, ny, nz), (px, py, pz) = self._n_W_tuple, self._p_WP_tuple
+        x, y, z = pose[4:]
+        if nx * (x - px) + ny * (y - py) + nz * (z - pz) > self._dry_above_P_m:
             discrete_state.get_mutable_vector(self._state).SetFromVector(value)
             return
-        index, fraction = self.wetted(q[:4], q[4:7])
+        last = self._last
+        if last is not None and last.holds_at(pose[:4], pose[4:], self._radius_m):
+            # The piece has moved less than any sample's distance from a test's threshold
+            # (a resting piece: most steps): the same samples are wetted, the same value.
+            discrete_state.get_mutable_vector(self._state).SetFromVector(last.value)
+            return
+        index, fraction, slack_m, slack_cos = self._wetted_with_slack(q[:4], q[4:7])
         if index.size:
             weights = fraction * self._face.area_m2[index]
             total = float(weights.sum())
             value[:3] = -self._pressure * total * self._n_W
             value[3:] = weights @ self._face.p_O[index] / total  # wetted centroid, frame O
+        self._last = _Evaluation(_unit(pose[:4]), tuple(pose[4:]), slack_m, slack_cos, value)
         discrete_state.get_mutable_vector(self._state).SetFromVector(value)
 
     def _output(self, context, output) -> None:
         x = context.get_discrete_state(self._state).get_value()
-        applied = ExternallyAppliedSpatialForce()
-        applied.body_index = self._body_index
-        applied.p_BoBq_B = np.array(x[3:])
-        applied.F_Bq_W = SpatialForce(np.zeros(3), np.array(x[:3]))
-        output.set_value([applied])
+        key = x.tobytes()
+        if key != self._output_key:  # the same state gives the same force: made once
+            applied = ExternallyAppliedSpatialForce()
+            applied.body_index = self._body_index
+            applied.p_BoBq_B = np.array(x[3:])
+            applied.F_Bq_W = SpatialForce(np.zeros(3), np.array(x[:3]))
+            self._output_key, self._output_value = key, [applied]
+        output.set_value(self._output_value)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from scipy.spatial import ConvexHull
 
@@ -161,3 +161,111 @@ def test_an_angled_fork_can_peel_the_same_kind_of_slice_off():
     """TA enters off centre and lifts the slice by one edge: the film lets go as it tilts."""
     record = run_trial("isolated", "banana", "TA-0", TA_PEEL_SEED)
     assert record.success, record.summary()
+
+
+# -- the film's last evaluation, kept while the piece moves less than its slack ------------
+
+
+@pytest.mark.parametrize(
+    "scene, food, action",
+    [
+        ("isolated", "cantaloupe", "TA-0"),
+        ("wall", "banana", "VS-0"),
+        ("lettuce", "carrot", "TV-90"),
+        ("isolated", "apple", "VS-90"),
+    ],
+)
+def test_the_kept_evaluation_gives_the_film_of_every_step_bit_for_bit(
+    monkeypatch, scene, food, action
+):
+    """With the last evaluation kept (a piece that moved less than its slack) and without
+    (every step evaluated), the film's force and centroid are the same at every step, and
+    the trial's record is the same."""
+    from manipulation import adhesion, warm
+    from manipulation.dataset.store import strip_wall_clock
+
+    holds_at = adhesion._Evaluation.holds_at
+    update = adhesion.WetAdhesion._update
+    values, kept, way = {}, {"kept": 0, "evaluated": 0}, ["kept"]
+
+    def recording(self, context, discrete_state):
+        update(self, context, discrete_state)
+        x = np.array(discrete_state.get_vector(self._state).get_value())
+        values.setdefault(way[0], []).append(x)
+
+    def counted(self, q_wxyz, p_WO, radius_m):
+        if way[0] == "every step":
+            return False
+        held = holds_at(self, q_wxyz, p_WO, radius_m)
+        kept["kept" if held else "evaluated"] += 1
+        return held
+
+    # The station's system binds its update when it is built: build it with the wrapper.
+    warm.clear()
+    monkeypatch.setattr(adhesion._Evaluation, "holds_at", counted)
+    monkeypatch.setattr(adhesion.WetAdhesion, "_update", recording)
+    with_kept = run_trial(scene, food, action, 3)
+    way[0] = "every step"
+    every_step = run_trial(scene, food, action, 3)
+    warm.clear()
+    assert len(values["kept"]) == len(values["every step"]) > 100
+    for k, (a, b) in enumerate(zip(values["kept"], values["every step"], strict=True)):
+        assert np.array_equal(a, b), k
+    assert strip_wall_clock(with_kept.as_dict()) == strip_wall_clock(every_step.as_dict())
+    assert kept["kept"] > 100, kept  # (re-evaluations: 0 for the cube at rest, ~200 on the bed)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-np.pi, np.pi),
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, 1.0),
+    st.floats(-1.0, 1.0),
+    st.floats(1e-9, 0.5),
+)
+def test_the_slack_test_bounds_a_rotation_by_twice_the_sine_of_its_half_angle(
+    yaw, ax, ay, az, angle
+):
+    """``holds_at``'s turn, 2 sin(angle / 2), is how far a rotation by ``angle`` moves a
+    unit vector at most: a pose turned by it is inside a slack just above that bound
+    times the radius, and outside one just below it."""
+    from pydrake.common.eigen_geometry import AngleAxis
+
+    from manipulation.adhesion import _Evaluation, _unit
+
+    axis = np.array([ax, ay, az])
+    if np.linalg.norm(axis) < 1e-3:
+        axis = np.array([0.0, 0.0, 1.0])
+    axis /= np.linalg.norm(axis)
+    R0 = RollPitchYaw(0.1, -0.2, yaw).ToRotationMatrix()
+    q0 = R0.ToQuaternion()
+    q1 = (R0 @ RotationMatrix(AngleAxis(angle, axis))).ToQuaternion()
+    wxyz = lambda q: [q.w(), q.x(), q.y(), q.z()]  # noqa: E731
+    turn = 2 * np.sin(angle / 2)
+    radius = 0.03
+
+    def evaluation(slack_m, slack_cos):
+        return _Evaluation(_unit(wxyz(q0)), np.zeros(3), slack_m, slack_cos, np.zeros(6))
+
+    above, below = 1 + 1e-6, 1 - 1e-6
+    assert evaluation(turn * radius * above, turn * above).holds_at(wxyz(q1), np.zeros(3), radius)
+    assert not evaluation(turn * radius * below, 1.0).holds_at(wxyz(q1), np.zeros(3), radius)
+    assert not evaluation(1.0, turn * below).holds_at(wxyz(q1), np.zeros(3), radius)
+    # and a translation adds its length; the quaternion's sign does not matter
+    q1_negated = [-c for c in wxyz(q1)]
+    shifted = np.array([0.0, 0.0, 1e-4])
+    assert evaluation((turn * radius + 1e-4) * above, turn * above).holds_at(
+        q1_negated, shifted, radius
+    )
+
+
+def test_the_edge_distance_is_how_far_a_point_is_from_changing_covers():
+    from manipulation.adhesion import FilmSupport
+
+    disc = FilmSupport(0.0, 1.0, radius_m=0.1)
+    rectangle = FilmSupport(0.0, 1.0, half_size_m=(0.05, 0.02))
+    points = np.array([[0.0, 0.0], [0.09, 0.0], [0.0, -0.12], [0.03, 0.015], [0.06, 0.0]])
+    assert disc.edge_distance(points) == pytest.approx(
+        [0.1, 0.01, 0.02, 0.1 - np.hypot(0.03, 0.015), 0.04]
+    )
+    assert rectangle.edge_distance(points) == pytest.approx([0.02, 0.02, 0.05, 0.005, 0.01])
