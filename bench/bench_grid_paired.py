@@ -7,7 +7,8 @@ two datasets are the same bit for bit: every column of ``trials.parquet`` but th
 clocks (the plan's timings too) and every image array. The machine must be otherwise idle.
 
     .venv/bin/python bench/bench_grid_paired.py --reference REV [--foods apple banana grape]
-        [--trials 1] [--rounds 2] [--workers 2] [--keep DIR] [--compare-with data/dataset]
+        [--trials 1] [--rounds 2] [--workers 2] [--this-first] [--keep DIR]
+        [--compare-with data/dataset]
 """
 
 from __future__ import annotations
@@ -88,6 +89,8 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--this-first", action="store_true",
+                    help="run this tree first in odd rounds (default: the reference)")  # fmt: skip
     ap.add_argument("--keep", type=Path, help="make the datasets in this (new) directory, "
                     "and keep them (default: a temporary one)")  # fmt: skip
     ap.add_argument("--compare-with", type=Path, help="also compare this tree's datasets "
@@ -106,7 +109,7 @@ def main() -> None:
             for r in range(1, args.rounds + 1):
                 ways = [("reference", ref), ("this tree", ROOT)]
                 walls = {}
-                for name, code in ways if r % 2 else ways[::-1]:
+                for name, code in ways if (r % 2 == 1) != args.this_first else ways[::-1]:
                     walls[name] = make_grid(code, tmp / f"{name}_{r}".replace(" ", "_"), args)
                 diff = differences(tmp / f"reference_{r}", tmp / f"this_tree_{r}")
                 if args.compare_with is not None:
