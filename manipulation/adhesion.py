@@ -150,11 +150,16 @@ class FilmSupport:
         return np.abs(self.radius_m - np.hypot(xy_P[:, 0], xy_P[:, 1]))
 
 
+def _unit(q_wxyz) -> tuple[float, float, float, float]:
+    """The quaternion [w, x, y, z] (floats, not necessarily unit) scaled to unit length."""
+    w, x, y, z = q_wxyz
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    return w / n, x / n, y / n, z / n
+
+
 def _rotation(q_wxyz) -> np.ndarray:
     """R_WB of the body orientation given as a (not necessarily unit) quaternion [w, x, y, z]."""
-    w, x, y, z = (float(c) for c in q_wxyz)
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
+    w, x, y, z = _unit([float(c) for c in q_wxyz])
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -162,12 +167,6 @@ def _rotation(q_wxyz) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
-
-
-def _unit(q_wxyz) -> tuple[float, float, float, float]:
-    w, x, y, z = q_wxyz
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    return w / n, x / n, y / n, z / n
 
 
 # Rounding in the film's arithmetic is ~1e-17 m on a piece's ~0.1 m; the slack is this much

@@ -136,11 +136,11 @@ class Station:
         if not render:
             self._hand_over_renderer()
         context = self.diagram.CreateDefaultContext()
-        sg_context = self.scene_graph.GetMyMutableContextFromRoot(context)
-        scene_graph = self.scene_graph
-        if render and self.camera is not None and not scene_graph.HasRenderer(sg_context, RENDERER):
-            engine = MakeRenderEngineVtk(RenderEngineVtkParams())
-            scene_graph.AddRenderer(sg_context, RENDERER, engine)
+        if render and self.camera is not None:
+            sg_context = self.scene_graph.GetMyMutableContextFromRoot(context)
+            if not self.scene_graph.HasRenderer(sg_context, RENDERER):
+                engine = MakeRenderEngineVtk(RenderEngineVtkParams())
+                self.scene_graph.AddRenderer(sg_context, RENDERER, engine)
         # The food's mass is a context parameter: a reused station (load_food) sets it here.
         pc = self.plant.GetMyMutableContextFromRoot(context)
         self.food_body.SetSpatialInertiaInBodyFrame(pc, self.handles["M_OOo_O"])
@@ -168,10 +168,11 @@ class Station:
         :meth:`load_food`'s model changes, so the food's
         visual shape and perception role are set on it at every call; the food is then
         always the last geometry the engine draws, whatever it drew before. Rendered first
-        after each load, it gives a new context's images bit for bit, but where two surfaces
-        meet at one depth (a leaf lying in the lettuce bed), whose pixel wins follows the
-        draw order (docs/benchmarks.md, "The kept render context, adopted"). For rendering
-        only: its collision geometry and the food's mass stay those of the first piece.
+        after each load, it gives a freshly built station's images bit for bit, but where
+        two surfaces meet at one depth (a leaf lying in the lettuce bed), whose pixel wins
+        follows the draw order (docs/benchmarks.md, "The kept render context, adopted").
+        For rendering only: its collision geometry and the food's mass stay those of the
+        first piece.
         """
         require_camera(self)
         self._hand_over_renderer()
