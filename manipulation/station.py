@@ -139,8 +139,7 @@ class Station:
         if render and self.camera is not None:
             sg_context = self.scene_graph.GetMyMutableContextFromRoot(context)
             if not self.scene_graph.HasRenderer(sg_context, RENDERER):
-                engine = MakeRenderEngineVtk(RenderEngineVtkParams())
-                self.scene_graph.AddRenderer(sg_context, RENDERER, engine)
+                self.scene_graph.AddRenderer(sg_context, RENDERER, _render_engine())
         # The food's mass is a context parameter: a reused station (load_food) sets it here.
         pc = self.plant.GetMyMutableContextFromRoot(context)
         self.food_body.SetSpatialInertiaInBodyFrame(pc, self.handles["M_OOo_O"])
@@ -165,9 +164,9 @@ class Station:
         without a renderer, :meth:`create_context`), the only one that clones the model's
         render engine: a new context would clone it and pay its first render (~110 ms an
         observation, against ~18 ms here). Its copy of the geometry does not follow
-        :meth:`load_food`'s model changes, so the food's
-        visual shape and perception role are set on it at every call; the food is then
-        always the last geometry the engine draws, whatever it drew before. Rendered first
+        :meth:`load_food`'s model changes, so the food's visual shape and perception role
+        are set on it at every call; the food is then always the last geometry the engine
+        draws, whatever it drew before. Rendered first
         after each load, it gives a freshly built station's images bit for bit, but where
         two surfaces meet at one depth (a leaf lying in the lettuce bed), whose pixel wins
         follows the draw order (docs/benchmarks.md, "The kept render context, adopted").
@@ -363,8 +362,13 @@ def _frame(plant, scoped_name: str):
         ) from None
 
 
+def _render_engine():
+    """The wrist camera's render engine (VTK, default parameters)."""
+    return MakeRenderEngineVtk(RenderEngineVtkParams())
+
+
 def _add_camera(builder, plant, scene_graph, arm_instance, cam: CameraConfig):
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
+    scene_graph.AddRenderer(RENDERER, _render_engine())
     ee = plant.GetFrameByName("end_effector", arm_instance)
     X_HE = ee.GetFixedPoseInBodyFrame()
     p_EC = np.array(cam.p_EC)
