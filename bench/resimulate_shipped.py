@@ -6,7 +6,10 @@ tree whose code you want to test), on the same seeds, and prints which labels ch
 It then projects the calibration: each pooled cell's rate is the stored rate plus the
 cell's mean label change on the re-simulated trials, compared with the real robot by
 ``learning.calibration.compare_to_reference``. Paired seeds make the change's effect far
-less noisy than comparing two independent runs. 360 trials (10 calibration foods x 6
+less noisy than comparing two independent runs; the projected pooled Spearman and MAE come
+with a 95% interval from redrawing each cell's re-simulated trials
+(``learning.paired_projection``): at small ``--k`` it says whether the change is told apart
+from the stored fit at all. 360 trials (10 calibration foods x 6
 actions x 3 scenes x 2) take ~3.5 min on 2 cores.
 
 Run: ``.venv/bin/python bench/resimulate_shipped.py [--foods apple banana] [--actions TV-0]
@@ -38,26 +41,26 @@ CALIBRATION_FOODS = (
 def projected_calibration(stored, chosen, new_success, new_reason):
     """The calibration if each pooled cell's stored rate moved by the mean label change of its
     re-simulated trials (``chosen``: rows of ``stored``; ``new_success``, ``new_reason``: their
-    new labels and reasons), over the trials the real protocol records in both runs."""
+    new labels and reasons), over the trials the real protocol records in both runs; and the
+    projection's paired-bootstrap interval (``learning.paired_projection``)."""
     import numpy as np
 
     from learning.calibration import compare_to_reference
-    from learning.report import calibration_table, recorded_trials
+    from learning.paired_projection import paired_pairs, paired_projection
+    from learning.report import calibration_table
 
-    # Both runs of a trial must be ones the real protocol records (learning.report).
-    both = chosen.assign(new=list(new_success), reason=list(new_reason))
-    both = recorded_trials(both)
-    both = both[both.trial_id.isin(recorded_trials(chosen).trial_id)]
-    cells = both.groupby(["food", "action"]).agg(
-        n=("success", "size"), old=("success", "sum"), new=("new", "sum")
-    )
-    delta = ((cells.new - cells.old) / cells.n).to_dict()
+    pairs = paired_pairs(chosen, new_success, new_reason)
+    cells = pairs.assign(change=pairs.new - pairs.old).groupby(["food", "action"]).change
+    delta = cells.mean().to_dict()
+    stored_fit = compare_to_reference(calibration_table(stored))
     table = calibration_table(stored)
     for i in table.index[table.scene == "pooled"]:
         key = (table.at[i, "food"], table.at[i, "action"])
         if key in delta:
-            table.at[i, "rate"] = float(np.clip(table.at[i, "rate"] + delta[key], 0.0, 1.0))
-    return compare_to_reference(table)
+            # Rounded, as in learning.paired_projection: float residue must not break a tie.
+            moved = round(table.at[i, "rate"] + delta[key], 12)
+            table.at[i, "rate"] = float(np.clip(moved, 0.0, 1.0))
+    return compare_to_reference(table), paired_projection(stored_fit.compared_pooled_cells, pairs)
 
 
 def unpaired_rolls(actions, primitive_file) -> list[str]:
@@ -179,9 +182,12 @@ def main() -> None:
     print(cells[cells.delta != 0].to_string() if changed else "no label changed")
     print(f"changed labels: {changed} of {len(chosen)}\n")
     print("projected (pooled cells only; per-scene cells are the stored ones):")
-    projected = projected_calibration(stored, chosen, chosen.new_success, chosen.new_reason)
+    projected, interval = projected_calibration(
+        stored, chosen, chosen.new_success, chosen.new_reason
+    )
     print("\n".join(projected.summary_lines()))
     print("  " + projected.pooled_spearman_spread().line() + " (of the projected table)")
+    print("\n".join("  " + line for line in interval.lines()))
 
 
 if __name__ == "__main__":
