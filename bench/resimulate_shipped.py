@@ -41,26 +41,35 @@ CALIBRATION_FOODS = (
 def projected_calibration(stored, chosen, new_success, new_reason):
     """The calibration if each pooled cell's stored rate moved by the mean label change of its
     re-simulated trials (``chosen``: rows of ``stored``; ``new_success``, ``new_reason``: their
-    new labels and reasons), over the trials the real protocol records in both runs; and the
-    projection's paired-bootstrap interval (``learning.paired_projection``)."""
+    new labels and reasons), over the trials the real protocol records in both runs."""
     import numpy as np
 
+    from learning.calibration import compare_to_reference
+    from learning.paired_projection import RATE_DECIMALS, paired_pairs
+    from learning.report import calibration_table
+
+    pairs = paired_pairs(chosen, new_success, new_reason)
+    both = pairs.dropna(subset=["old", "new"])
+    delta = both.assign(change=both.new - both.old).groupby(["food", "action"]).change.mean()
+    table = calibration_table(stored)
+    for i in table.index[table.scene == "pooled"]:
+        key = (table.at[i, "food"], table.at[i, "action"])
+        moved = table.at[i, "rate"] + (float(delta[key]) if key in delta.index else 0.0)
+        # Every pooled rate rounded alike (learning.paired_projection): float residue must
+        # not break a tie.
+        table.at[i, "rate"] = float(np.clip(round(moved, RATE_DECIMALS), 0.0, 1.0))
+    return compare_to_reference(table)
+
+
+def projection_interval(stored, chosen, new_success, new_reason):
+    """The regeneration's pooled fit drawn from the same re-simulated trials, with its 95%
+    interval (``learning.paired_projection``)."""
     from learning.calibration import compare_to_reference
     from learning.paired_projection import paired_pairs, paired_projection
     from learning.report import calibration_table
 
-    pairs = paired_pairs(chosen, new_success, new_reason)
-    cells = pairs.assign(change=pairs.new - pairs.old).groupby(["food", "action"]).change
-    delta = cells.mean().to_dict()
-    stored_fit = compare_to_reference(calibration_table(stored))
-    table = calibration_table(stored)
-    for i in table.index[table.scene == "pooled"]:
-        key = (table.at[i, "food"], table.at[i, "action"])
-        if key in delta:
-            # Rounded, as in learning.paired_projection: float residue must not break a tie.
-            moved = round(table.at[i, "rate"] + delta[key], 12)
-            table.at[i, "rate"] = float(np.clip(moved, 0.0, 1.0))
-    return compare_to_reference(table), paired_projection(stored_fit.compared_pooled_cells, pairs)
+    cells = compare_to_reference(calibration_table(stored)).compared_pooled_cells
+    return paired_projection(cells, paired_pairs(chosen, new_success, new_reason))
 
 
 def unpaired_rolls(actions, primitive_file) -> list[str]:
@@ -182,11 +191,10 @@ def main() -> None:
     print(cells[cells.delta != 0].to_string() if changed else "no label changed")
     print(f"changed labels: {changed} of {len(chosen)}\n")
     print("projected (pooled cells only; per-scene cells are the stored ones):")
-    projected, interval = projected_calibration(
-        stored, chosen, chosen.new_success, chosen.new_reason
-    )
+    projected = projected_calibration(stored, chosen, chosen.new_success, chosen.new_reason)
     print("\n".join(projected.summary_lines()))
     print("  " + projected.pooled_spearman_spread().line() + " (of the projected table)")
+    interval = projection_interval(stored, chosen, chosen.new_success, chosen.new_reason)
     print("\n".join("  " + line for line in interval.lines()))
 
 

@@ -32,6 +32,7 @@ from manipulation.errors import BitesimError
 
 CELL_COLUMNS = ("food", "action", "sim_rate", "real_rate")
 PAIR_COLUMNS = ("food", "action", "old", "new")
+RATE_DECIMALS = 9  # projected rates are rounded to this before they are ranked
 
 
 @dataclass(frozen=True)
@@ -196,8 +197,9 @@ def paired_projection(
     c = _cell_counts(cells, pairs)
     tried = c.succ + c.fail
     change = np.divide(c.up - c.down, tried, out=np.zeros_like(sim), where=tried > 0)
-    # Rounded: a stored 0.3 less a change of 0.3 is 5.6e-17, which would break a tie with 0.
-    projected = np.clip(np.round(sim + change, 12), 0.0, 1.0)
+    # Every cell rounded alike (RATE_DECIMALS): a stored 0.3 less a change of 0.3 is 5.6e-17,
+    # which would break a tie with 0; distinct rates of <= 30 trials differ by >= 1/900.
+    projected = np.clip(np.round(sim + change, RATE_DECIMALS), 0.0, 1.0)
     rng = np.random.default_rng(seed)
     downs = rng.binomial(
         c.succ_left.astype(int), _flip_chances(c.down, c.succ, prior_trials, rng, resamples)

@@ -178,7 +178,8 @@ def test_the_bench_projection_of_unchanged_shipped_labels_is_the_shipped_fit():
     their own labels: the projection and its interval are the shipped calibration."""
     bench = _bench_module()
     stored, chosen = bench.shipped_trials(ROOT / "data" / "dataset", 2, bench.CALIBRATION_FOODS)
-    projected, interval = bench.projected_calibration(stored, chosen, chosen.success, chosen.reason)
+    projected = bench.projected_calibration(stored, chosen, chosen.success, chosen.reason)
+    interval = bench.projection_interval(stored, chosen, chosen.success, chosen.reason)
     from learning.calibration import compare_to_reference
     from learning.report import calibration_table
 
