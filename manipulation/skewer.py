@@ -18,7 +18,8 @@ and acts on the simulation through Drake's run-time facilities:
   tine).
 - **Slip.** Along the tine the coupling is elasto-plastic: where the axial spring force
   exceeds the holding force H = tau * perimeter * depth (tau: the food's shear strength,
-  depth: how far the tine is inside the food), A slides along the tine so the force
+  depth: how far the tine is inside the food; the perimeter the tissue grips, less the
+  faces a slot the tine cut leaves open), A slides along the tine so the force
   equals H. This is how the tine slides in during insertion and how a heavy or soft food
   slides down the tines during the lift. When the food's entry point passes the tine's
   tip the tine is out: ``slipped_off``.

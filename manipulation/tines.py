@@ -404,7 +404,8 @@ def hold(geom, tine: TineState, kin: Kinematics, axis_W, tip_W, t, dt, mech, con
     SAP integrates the rods implicitly, so the force after the next step is
     k (u + v dt) + c v (u: stretch, v: relative speed of A and Q, dt: the plant's step).
     Along the tine, where that would exceed the
-    holding force H = tau * perimeter * depth, the fork-side point A slides along the tine
+    holding force H = tau * gripping perimeter * depth (:func:`gripping_perimeter_m`: in a
+    slot it has cut, not the open faces), the fork-side point A slides along the tine
     now so that it equals H (the food slides on the tine). Across it, where it would exceed
     the bearing capacity T, the food-side point Q moves with the tine (the tine cuts a slot
     through the tissue; inside a slot it has already cut, Q moves freely:
@@ -428,7 +429,9 @@ def hold(geom, tine: TineState, kin: Kinematics, axis_W, tip_W, t, dt, mech, con
     upper_next = k * (s2 + v2 * dt) + c * v2
     changed = False
     axial = float(np.dot(tip_next, axis_W))
-    holding = mech.shear_strength_pa * geom.perimeter_m * tissue_depth(mech, depth)
+    holding = (
+        mech.shear_strength_pa * gripping_perimeter_m(geom, tine, kin) * tissue_depth(mech, depth)
+    )
     if abs(axial) > holding:  # slide A along the tine by the excess stretch
         excess = axial - math.copysign(holding, axial)
         tine.A_F = tine.A_F - excess / k * geom.axis_F
@@ -444,6 +447,24 @@ def hold(geom, tine: TineState, kin: Kinematics, axis_W, tip_W, t, dt, mech, con
     if changed:
         actions.write_rods = True
     return None
+
+
+def gripping_perimeter_m(geom, tine: TineState, kin: Kinematics) -> float:
+    """The part of the tine's perimeter the tissue presses on, which the holding friction
+    needs: all of it in the hole it pierced. In a slot it has cut across the tissue
+    (:func:`kerf_shift`) the face behind it is open, and once it has moved back from the
+    slot's front, the face ahead too: only the slot's walls grip it."""
+    start, front = tine.kerf_O
+    slot = front - start
+    if norm(slot) <= 1e-12:
+        return geom.perimeter_m
+    a, e_w, e_h = section_frame(geom, kin.R_WO.T @ kin.R_WF)
+    u = slot - np.dot(slot, a) * a
+    if norm(u) <= 1e-12:
+        return geom.perimeter_m
+    _, face = section_extents(geom, u / norm(u), e_w, e_h)
+    at_front = norm(tine.Q_O - front) <= 1e-9
+    return geom.perimeter_m - face * (1.0 if at_front else 2.0)
 
 
 def kerf_shift(geom, tine: TineState, lateral_O: np.ndarray, depth: float, mech, config):

@@ -1,7 +1,9 @@
-"""The slot (kerf) a pierced tine cuts across itself: no tissue is left inside it to bear on.
+"""The slot (kerf) a pierced tine cuts across itself: no tissue is left inside it to bear on,
+nor to grip the tine.
 
 Unit tests of :func:`manipulation.tines.kerf_shift`, the lateral part of the coupling update,
-on plain tine state (no plant needed).
+and of :func:`manipulation.tines.gripping_perimeter_m`, the part of the perimeter the holding
+friction acts on, on plain tine state (no plant needed).
 """
 
 from __future__ import annotations
@@ -11,7 +13,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from manipulation.tines import FoodMechanics, SkewerConfig, TineGeometry, TineState, kerf_shift
+from manipulation.tines import (
+    FoodMechanics,
+    Kinematics,
+    SkewerConfig,
+    TineGeometry,
+    TineState,
+    gripping_perimeter_m,
+    kerf_shift,
+)
 
 K = SkewerConfig().rod_stiffness_n_m
 TEAR_PA, WIDTH_M, DEPTH_M = 5.0e4, 0.0025, 0.010
@@ -95,3 +105,55 @@ def test_the_point_stays_on_its_slot_unless_it_cuts(s, fx, fy):
         assert 0.0 <= q[0] <= 0.01 + 1e-12 and q[1] == 0.0
     else:
         assert np.allclose(tine.kerf_O[1], q)
+
+
+# --- the grip of a tine in its slot (manipulation.tines.gripping_perimeter_m) -------------
+THICKNESS_M = 0.002
+PERIMETER_M = 2 * (WIDTH_M + THICKNESS_M)
+
+
+def _kinematics() -> Kinematics:
+    """Fork and food both at the world's pose: the tine's frame is the food's."""
+    eye, zero = np.eye(3), np.zeros(3)
+    return Kinematics(eye, zero, zero, zero, eye, zero, zero, zero)
+
+
+def _grip(slot, at_front: bool) -> float:
+    """The gripping perimeter of a tine whose slot runs from the origin along ``slot``, its
+    tip point at the front or halfway back along it."""
+    front = np.array(slot, dtype=float)
+    tine = _tine(q=front if at_front else front / 2, start=(0.0, 0.0, 0.0))
+    tine.kerf_O = (np.zeros(3), front)
+    return gripping_perimeter_m(GEOMETRY, tine, _kinematics())
+
+
+@pytest.mark.parametrize("at_front", [True, False])
+def test_in_the_hole_it_pierced_the_whole_perimeter_grips(at_front):
+    assert _grip([0.0, 0.0, 0.0], at_front) == pytest.approx(PERIMETER_M)
+    assert _grip([0.0, 0.0, 0.003], at_front) == pytest.approx(PERIMETER_M)  # along the tine
+
+
+@pytest.mark.parametrize(
+    ("slot", "face"),
+    [([0.0, 0.004, 0.0], WIDTH_M), ([0.004, 0.0, 0.0], THICKNESS_M)],
+    ids=["cut along the thickness: the wide faces open", "cut along the width: the narrow ones"],
+)
+def test_in_a_slot_the_open_faces_do_not_grip(slot, face):
+    """Cutting on at the slot's front, the face behind the tine is open; moved back along
+    the slot (a tilted fork's lift retracing its entry), the face ahead is too, and only the
+    slot's two walls grip."""
+    assert _grip(slot, at_front=True) == pytest.approx(PERIMETER_M - face)
+    assert _grip(slot, at_front=False) == pytest.approx(PERIMETER_M - 2 * face)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.lists(st.floats(-0.01, 0.01), min_size=3, max_size=3),
+    st.booleans(),
+)
+def test_the_grip_is_positive_and_never_more_than_the_perimeter(slot, at_front):
+    grip = _grip(slot, at_front)
+    assert 0.0 < grip <= PERIMETER_M + 1e-15
+    across = np.hypot(slot[0], slot[1])
+    if across > 1e-9:
+        assert grip < PERIMETER_M
