@@ -3,7 +3,8 @@
 1. LinUCB tuning: for each pretraining setting (none; best pitch TV; TA or TV; TA or VS) and
    each alpha, run LinUCB online on D_v for every data seed; choose the alpha with the best
    mean r_kappa under the reading's kappa rule and ties (ties: higher r_task, then the
-   smaller alpha).
+   smaller alpha), unless the tuning cannot tell it from others: then, of those within one
+   paired standard error of it, the one nearest the paper's 0.1 (:func:`choose_alpha`).
 2. Evaluation with the tuned alpha, pretrained on D_p: LinUCB, Exp-Decay (every c x policy
    seed) and LinUCB-QG (every w, once per workload model, since its decisions depend on the
    workload) for every data seed.
@@ -53,6 +54,11 @@ EVAL_PRETRAIN = "TA_or_TV"  # D_p
 # matrix (learning.bandits.gram, the fast default) or "primal" over the contexts
 # (LinearUCBModel, the online loop's; equal to rounding, kept as the reference).
 REPRESENTATIONS = ("dual", "primal")
+# How the tuning's alpha is chosen (:func:`choose_alpha`).
+ALPHA_CHOICES = ("paired_se", "argmax")
+# The paper's own tuned alpha (shared/docs/method.md: "the paper's convergence peaked inside
+# its alpha grid, at 0.1"): the choice among alphas the tuning cannot tell apart.
+PAPER_ALPHA = 0.1
 
 
 @dataclass(frozen=True)
@@ -73,6 +79,7 @@ class ExperimentConfig:
     alpha: float | None = None
     reading: Reading = DEFAULT_READING
     alpha_extensions: int = 3
+    alpha_choice: str = "paired_se"
     representation: str = "dual"
     env: EnvConfig = field(default_factory=EnvConfig)
 
@@ -106,6 +113,8 @@ class ExperimentConfig:
             raise ConfigError("reading", self.reading, "a learning.readings.Reading")
         if self.reading.held_at not in self.w_tasks:
             raise ConfigError("reading.held_at", self.reading.held_at, self.w_tasks)
+        if self.alpha_choice not in ALPHA_CHOICES:
+            raise ConfigError("alpha_choice", self.alpha_choice, ALPHA_CHOICES)
         if self.representation not in REPRESENTATIONS:
             raise ConfigError("representation", self.representation, REPRESENTATIONS)
         ext = self.alpha_extensions
@@ -293,11 +302,53 @@ def alpha_curve(tuning: pd.DataFrame, kappa_column: str = "r_kappa") -> pd.DataF
     return curve.rename(columns={kappa_column: "r_kappa"}).sort_values("alpha")
 
 
-def choose_alpha(tuning: pd.DataFrame, kappa_column: str = "r_kappa") -> float:
-    """The alpha with the best mean convergence (ties: higher r_task, then smaller alpha)."""
+def choose_alpha(
+    tuning: pd.DataFrame, kappa_column: str = "r_kappa", rule: str = "paired_se"
+) -> float:
+    """The tuned alpha, from the tuning's episodes.
+
+    ``argmax``: the alpha with the best mean convergence (ties: higher r_task, then smaller
+    alpha). ``paired_se`` (the default): the same best alpha, unless others lie within one
+    standard error of it, their convergence paired with the best's episode by episode (the
+    same pretraining setting and data seed). The tuning cannot tell those apart, and of them
+    the one nearest the paper's own tuned alpha (:data:`PAPER_ALPHA`, on a log scale; ties
+    the smaller) is chosen. Alphas not run on every episode of the others (none, as the grid
+    is extended on every setting and seed) are left out of the comparison."""
+    if rule not in ALPHA_CHOICES:
+        raise ConfigError("alpha_choice", rule, ALPHA_CHOICES)
     means = alpha_curve(tuning, kappa_column).round(12)
     means = means.sort_values(["r_kappa", "r_task", "alpha"], ascending=[False, False, True])
-    return float(means["alpha"].iloc[0])
+    best = float(means["alpha"].iloc[0])
+    if rule == "argmax":
+        return best
+    return nearest_paper_alpha(best, indistinguishable_alphas(tuning, kappa_column, best))
+
+
+def indistinguishable_alphas(tuning: pd.DataFrame, kappa_column: str, best: float) -> list[float]:
+    """The alphas whose convergence lies within one paired standard error of ``best``'s
+    (``best`` included): mean (best - alpha) over the episodes both ran <= its standard
+    error. With a single episode per alpha no standard error exists: only ``best``."""
+    once = tuning[tuning["scored_workload"] == tuning["scored_workload"].iloc[0]]
+    wide = once.pivot_table(
+        index=["pretrain", "data_seed"], columns="alpha", values=kappa_column, aggfunc="mean"
+    ).dropna(axis=1)
+    if best not in wide.columns or len(wide) < 2:
+        return [best]
+    close = []
+    for alpha in wide.columns:
+        diff = (wide[best] - wide[alpha]).to_numpy(dtype=float)
+        se = float(np.std(diff, ddof=1) / np.sqrt(len(diff)))
+        if float(np.mean(diff)) <= se + 1e-12:
+            close.append(float(alpha))
+    return close
+
+
+def nearest_paper_alpha(best: float, candidates: list[float]) -> float:
+    """Of ``candidates``, the alpha nearest :data:`PAPER_ALPHA` on a log scale (ties: the
+    smaller); ``best`` if there are none."""
+    if not candidates:
+        return best
+    return min(candidates, key=lambda a: (abs(math.log(a / PAPER_ALPHA)), a))
 
 
 def alpha_edge(alphas, alpha: float) -> str:
@@ -327,7 +378,7 @@ def tune(config: ExperimentConfig, runner: CellRunner) -> tuple[pd.DataFrame, fl
     rows = runner.run(tuning_cells(config), "tuning")
     notes: list[str] = []
     for _ in range(config.alpha_extensions + 1):
-        alpha = choose_alpha(pd.DataFrame(rows), kappa)
+        alpha = choose_alpha(pd.DataFrame(rows), kappa, config.alpha_choice)
         edge = alpha_edge(alphas, alpha)
         if not edge:
             break

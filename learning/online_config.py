@@ -116,9 +116,9 @@ class OnlineConfig:
 # (docs/paper_comparison.md; tests/test_paper.py checks them against docs/paper/):
 # the tuned alpha, and LinUCB-QG's best w and Exp-Decay's best c at w_task 0.7, main
 # workload, M_wt.
-DEFAULT_ALPHA = 0.3
-DEFAULT_W = 30.0
-DEFAULT_C = 0.1
+DEFAULT_ALPHA = 0.1
+DEFAULT_W = 2.0
+DEFAULT_C = 0.2
 DEFAULT_PARAMS = {"Exp-Decay": DEFAULT_C, "LinUCB-QG": DEFAULT_W}
 
 

@@ -154,7 +154,9 @@ def run_dataset(
     for reading in ALL_READINGS:
         tables[reading] = result.tables_for(reading)[1]
         claims[reading] = check_claims(tables[reading])
-        tuned[reading] = experiment.choose_alpha(result.tuning, reading.kappa_column)
+        tuned[reading] = experiment.choose_alpha(
+            result.tuning, reading.kappa_column, config.experiment.alpha_choice
+        )
     return DatasetRun(key, title, seed, description, result, claims, tuned, tables)
 
 
@@ -247,7 +249,8 @@ def side_by_side(run: DatasetRun, numbers: pd.DataFrame) -> pd.DataFrame:
 
 
 def tuning_table(run: DatasetRun) -> pd.DataFrame:
-    """The whole tuning curve (mean over pretraining settings and seeds) per kappa reading."""
+    """The whole tuning curve (mean over pretraining settings and seeds) per kappa reading,
+    with the alpha that reading tunes marked ``chosen``."""
     frames = []
     for rule in ("within", "last"):
         for ties in ("any", "first"):
@@ -255,5 +258,6 @@ def tuning_table(run: DatasetRun) -> pd.DataFrame:
             curve = experiment.alpha_curve(run.result.tuning, reading.kappa_column)
             curve.insert(0, "kappa", f"{rule}/{ties}")
             curve.insert(0, "dataset", run.key)
+            curve["chosen"] = np.isclose(curve["alpha"], run.tuned[reading])
             frames.append(curve)
     return pd.concat(frames, ignore_index=True)

@@ -100,6 +100,17 @@ def _paper_table_name(workload: str, metric: str) -> str:
     return "the paper's main-workload M_wc tables (cells not in this repository)"
 
 
+# How the grid line states the tuning's choice of alpha (learning.experiment.choose_alpha).
+ALPHA_CHOICE_TEXT = {
+    "paired_se": (
+        "Alpha: the best mean convergence, unless other alphas lie within one standard error "
+        "of it, paired by pretraining setting and data seed; then, of those, the one nearest "
+        "the paper's 0.1 (`--alpha-choice paired_se`)."
+    ),
+    "argmax": "Alpha: the best mean convergence (`--alpha-choice argmax`).",
+}
+
+
 def evidence_markdown(real: list[DatasetRun], within: DatasetRun | None = None) -> list[str]:
     """The arithmetic that chooses each default, from the real table's runs (and the first
     seed tuned under ``WITHIN_READING``)."""
@@ -128,8 +139,10 @@ def evidence_markdown(real: list[DatasetRun], within: DatasetRun | None = None) 
         "  - Counting any hit within 10 trials rewards exploring: a large alpha tries every "
         "action within 10 trials, so that curve climbs toward the grid's top. Counting only "
         "the action the policy has settled on by the 10th trial is what gives a peak inside "
-        "the grid; that curve is flat, though, so the tuned alpha varies from seed to seed "
-        "and a seed that tunes a small alpha barely asks (the per-seed numbers above)."
+        "the grid; that curve is flat, though: the best mean moves from seed to seed by less "
+        "than its noise, and a seed that tuned a small alpha by it barely asked. So the alpha "
+        "is the best mean only where the tuning tells it from the others (`paired_se`, "
+        "above); where it cannot, it is the paper's 0.1."
     )
     if within is not None:
         claims = within.claims[WITHIN_READING]
@@ -224,6 +237,7 @@ def write_outputs(runs: list[DatasetRun], out: Path, doc: Path, seconds: float) 
         f"w {', '.join(f'{w:g}' for w in cfg.w_values)}; {cfg.env.trials_per_item} "
         f"attempts per item, items in {cfg.env.order}. Master seeds per dataset: {seeds} "
         "(a real-table seed also draws new synthetic contexts). "
+        f"{ALPHA_CHOICE_TEXT[cfg.alpha_choice]} "
         f"Whole run: {seconds:.0f} s on {os.cpu_count()} cores.",
         "",
         f"**Default reading:** {DEFAULT_READING.describe()} (`{DEFAULT_READING.label}`).",

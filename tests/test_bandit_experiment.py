@@ -133,17 +133,69 @@ def test_outputs_written(result, tmp_path):
     assert experiment_report.summary_text(result).count("->") == 4
 
 
-def test_choose_alpha_maximises_mean_convergence():
-    rows = [
-        {"alpha": a, "r_kappa": k, "r_task": t, "scored_workload": w}
+def _tuning_rows(curves: dict[float, list[float]], r_task: float = 0.5) -> list[dict]:
+    """Tuning episodes: alpha -> its r_kappa per (pretraining setting, data seed) episode,
+    scored under both workloads (the tuning is LinUCB's: the same under either)."""
+    return [
+        {"alpha": a, "pretrain": "none", "data_seed": i, "r_kappa": k, "r_task": r_task,
+         "scored_workload": w}
         for w in ("main", "delayed")
-        for a, k, t in [(0.01, 0.5, 0.9), (0.1, 0.8, 0.5), (0.1, 0.6, 0.5), (0.5, 0.7, 0.4)]
-    ]
-    assert experiment.choose_alpha(pd.DataFrame(rows)) == 0.1
+        for a, ks in curves.items()
+        for i, k in enumerate(ks)
+    ]  # fmt: skip
+
+
+def test_choose_alpha_by_argmax_maximises_mean_convergence():
+    rows = [
+        {"alpha": a, "pretrain": "none", "data_seed": i, "r_kappa": k, "r_task": t,
+         "scored_workload": w}
+        for w in ("main", "delayed")
+        for i, (a, k, t) in enumerate(
+            [(0.01, 0.5, 0.9), (0.1, 0.8, 0.5), (0.1, 0.6, 0.5), (0.5, 0.7, 0.4)]
+        )
+    ]  # fmt: skip
+    assert experiment.choose_alpha(pd.DataFrame(rows), rule="argmax") == 0.1
     tie = [
-        {"alpha": a, "r_kappa": 0.5, "r_task": 0.5, "scored_workload": "main"} for a in (0.3, 0.2)
-    ]
-    assert experiment.choose_alpha(pd.DataFrame(tie)) == 0.2
+        {"alpha": a, "pretrain": "none", "data_seed": 0, "r_kappa": 0.5, "r_task": 0.5,
+         "scored_workload": "main"}
+        for a in (0.3, 0.2)
+    ]  # fmt: skip
+    assert experiment.choose_alpha(pd.DataFrame(tie), rule="argmax") == 0.2
+
+
+def test_paired_se_keeps_a_best_alpha_the_tuning_tells_apart():
+    """0.5 beats every other alpha in every episode: it is chosen, far from the paper's 0.1."""
+    curves = {0.01: [0.2, 0.3, 0.25, 0.2], 0.1: [0.3, 0.35, 0.3, 0.3], 0.5: [0.6, 0.7, 0.65, 0.6]}
+    assert experiment.choose_alpha(pd.DataFrame(_tuning_rows(curves))) == 0.5
+
+
+def test_paired_se_takes_the_papers_alpha_where_the_curve_is_flat():
+    """The best mean (0.005) leads 0.1 by less than the paired noise: the tuning cannot
+    tell them apart, and the paper's 0.1 is chosen; argmax would take 0.005."""
+    curves = {
+        0.005: [0.3, 0.1, 0.4, 0.2, 0.3],
+        0.1: [0.2, 0.2, 0.3, 0.3, 0.2],
+        0.5: [0.0, 0.0, 0.1, 0.0, 0.1],
+    }
+    rows = pd.DataFrame(_tuning_rows(curves))
+    assert experiment.choose_alpha(rows, rule="argmax") == 0.005
+    assert experiment.indistinguishable_alphas(rows, "r_kappa", 0.005) == [0.005, 0.1]
+    assert experiment.choose_alpha(rows) == 0.1
+
+
+def test_paired_se_without_the_papers_alpha_takes_the_nearest_close_one():
+    curves = {0.01: [0.3, 0.2, 0.3], 0.3: [0.3, 0.3, 0.2], 0.5: [0.0, 0.0, 0.0]}
+    # 0.01 and 0.3 tie in mean; 0.3 is nearer 0.1 on a log scale (3x against 10x).
+    assert experiment.choose_alpha(pd.DataFrame(_tuning_rows(curves))) == 0.3
+
+
+@pytest.mark.parametrize("rule", ["", "best", "se"])
+def test_an_unknown_alpha_choice_is_named(rule):
+    rows = pd.DataFrame(_tuning_rows({0.1: [0.5, 0.5]}))
+    with pytest.raises(experiment.ConfigError, match="alpha_choice"):
+        experiment.choose_alpha(rows, rule=rule)
+    with pytest.raises(experiment.ConfigError, match="alpha_choice"):
+        experiment.ExperimentConfig(alpha_choice=rule)
 
 
 def test_cli_experiment_runs_and_reports_user_errors(tmp_path, capsys, monkeypatch):

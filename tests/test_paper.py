@@ -124,6 +124,7 @@ def test_the_tuning_extends_its_grid_past_the_top_edge(real):
         w_values=(10.0,),
         reading=Reading(kappa_rule="within", kappa_ties="any"),
         alpha_extensions=2,
+        alpha_choice="argmax",  # the best mean wherever it lies (paired_se: elsewhere)
     )
     result = experiment.run_experiment(real, config, workers=1)
     alphas = sorted(result.tuning["alpha"].unique())
@@ -176,8 +177,7 @@ def test_online_defaults_are_the_evaluations_choice_on_the_shipped_dataset():
     assert chosen["Exp-Decay"] == f"c={online.DEFAULT_C:g}"
     tuning = pd.read_csv(ROOT / "docs" / "paper" / "tuning_shipped.csv")
     mine = tuning[tuning["kappa"] == f"{DEFAULT_READING.kappa_rule}/{DEFAULT_READING.kappa_ties}"]
-    best = mine.sort_values(["r_kappa", "r_task", "alpha"], ascending=[False, False, True])
-    assert best["alpha"].iloc[0] == online.DEFAULT_ALPHA
+    assert mine[mine["chosen"]]["alpha"].tolist() == [online.DEFAULT_ALPHA]
     config = online.OnlineConfig(foods=("apple",))
     assert config.policy.w == online.DEFAULT_W
     assert config.policy.linucb.alpha == online.DEFAULT_ALPHA

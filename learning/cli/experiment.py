@@ -42,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     options.add_seed(p)
     options.add_workers(p)
     options.add_number(p, "--alpha", "use this alpha for the evaluation instead of the tuned one")
+    add_alpha_choice(p)
     add_reading_arguments(p)
     p.add_argument(
         "--order",
@@ -52,6 +53,20 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     options.add_quick(p)
     p.set_defaults(func=run, output_dirs=("out",))
+
+
+def add_alpha_choice(p: argparse.ArgumentParser) -> None:
+    """--alpha-choice (learning.experiment.choose_alpha)."""
+    from learning.experiment import ALPHA_CHOICES, PAPER_ALPHA
+
+    p.add_argument(
+        "--alpha-choice",
+        choices=ALPHA_CHOICES,
+        default=ALPHA_CHOICES[0],
+        help="how the tuning chooses alpha: paired_se (default) takes the best mean "
+        "convergence unless others lie within one paired standard error of it, and then the "
+        f"one of those nearest the paper's {PAPER_ALPHA:g}; argmax takes the best mean",
+    )
 
 
 def add_reading_arguments(p: argparse.ArgumentParser) -> None:
@@ -148,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
         policy_seeds=args.policy_seeds,
         master_seed=args.seed,
         alpha=args.alpha,
+        alpha_choice=args.alpha_choice,
         reading=reading_from(args),
         env=EnvConfig(order=args.order),
     )

@@ -13,6 +13,7 @@ import argparse
 import os
 
 from learning.cli import options
+from learning.cli.experiment import add_alpha_choice
 from manipulation.errors import BitesimError
 
 
@@ -28,6 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                       "and master seed each; the claims are counted over them")  # fmt: skip
     options.add_seed(p)
     options.add_workers(p)
+    add_alpha_choice(p)
     options.add_quick(p)
     p.set_defaults(func=run, output_dirs=("out",), output_files=("doc",))
 
@@ -37,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.original is not None and not args.original.is_file():
         raise BitesimError(f"--original: no such file: {args.original}")
-    grid = experiment.ExperimentConfig(master_seed=args.seed)
+    grid = experiment.ExperimentConfig(master_seed=args.seed, alpha_choice=args.alpha_choice)
     if args.quick:
         grid = grid.quick()
     config = paper.PaperConfig(
