@@ -296,6 +296,14 @@ class SpearmanSpread:
         )
 
 
+def require_columns(frame: pd.DataFrame, needed, what: str) -> None:
+    """Raise a BitesimError naming the missing ones unless ``frame`` has every column of
+    ``needed`` (``what`` names the computation that needs them)."""
+    missing = set(needed) - set(frame.columns)
+    if missing:
+        raise BitesimError(f"{what} needs the columns {sorted(missing)}")
+
+
 def check_resampling(resamples, seed) -> None:
     """Raise a BitesimError naming the bad one unless ``resamples`` is an integer >= 2 and
     ``seed`` a non-negative integer (the arguments of every binomial-redraw statistic)."""

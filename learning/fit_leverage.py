@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from learning.calibration import spearman
+from learning.calibration import require_columns, spearman
 from manipulation.errors import BitesimError
 
 LEVERAGE_SHOWN = 6  # cells `bitesim report` names
@@ -56,9 +56,7 @@ class Leverage:
 def leverage_of(cells: pd.DataFrame) -> Leverage:
     """The leverage of every row of ``cells`` (columns food, action, sim_rate, real_rate: the
     pooled cells a comparison read, :attr:`CalibrationResult.compared_pooled_cells`)."""
-    missing = {"food", "action", "sim_rate", "real_rate"} - set(cells.columns)
-    if missing:
-        raise BitesimError(f"leverage needs the columns {sorted(missing)} of compared cells")
+    require_columns(cells, ("food", "action", "sim_rate", "real_rate"), "leverage (compared cells)")
     sim = cells["sim_rate"].to_numpy(dtype=float)
     real = cells["real_rate"].to_numpy(dtype=float)
     if len(sim) < 2 or not (np.all(np.isfinite(sim)) and np.all(np.isfinite(real))):

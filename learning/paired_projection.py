@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from learning.calibration import check_resampling, spearman
+from learning.calibration import check_resampling, require_columns, spearman
 from learning.report import recorded_trials
 from manipulation.errors import BitesimError
 
@@ -94,12 +94,6 @@ def paired_pairs(chosen: pd.DataFrame, new_success, new_reason) -> pd.DataFrame:
             "new": np.where(kept_after, again["new_success"].astype(float), np.nan),
         }
     )
-
-
-def _check(frame: pd.DataFrame, needed: tuple[str, ...], what: str) -> None:
-    missing = set(needed) - set(frame.columns)
-    if missing:
-        raise BitesimError(f"{what} needs the columns {sorted(missing)}")
 
 
 @dataclass(frozen=True)
@@ -182,8 +176,8 @@ def paired_projection(
         raise BitesimError(f"prior_trials must be a number >= 0, got {prior_trials!r}")
     if not (np.isfinite(prior_trials) and prior_trials >= 0):
         raise BitesimError(f"prior_trials must be a number >= 0, got {prior_trials!r}")
-    _check(cells, CELL_COLUMNS + ("sim_trials",), "a paired projection's cells")
-    _check(pairs, PAIR_COLUMNS, "a paired projection's pairs")
+    require_columns(cells, CELL_COLUMNS + ("sim_trials",), "a paired projection's cells")
+    require_columns(pairs, PAIR_COLUMNS, "a paired projection's pairs")
     sim = cells["sim_rate"].to_numpy(dtype=float)
     real = cells["real_rate"].to_numpy(dtype=float)
     trials = cells["sim_trials"].to_numpy(dtype=float)

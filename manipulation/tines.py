@@ -205,6 +205,11 @@ class Kinematics:
         return self.v_O + cross(self.w_O, p_W - self.p_WO)
 
 
+# A slot shorter than this is none; the food-side point is at its front within AT_FRONT_M.
+NO_SLOT_M = 1e-12
+AT_FRONT_M = 1e-9
+
+
 def norm(v) -> float:
     """Length of a 3-vector (numpy.linalg.norm is slow for tiny arrays)."""
     return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -456,14 +461,14 @@ def gripping_perimeter_m(geom, tine: TineState, kin: Kinematics) -> float:
     slot's front, the face ahead too: only the slot's walls grip it."""
     start, front = tine.kerf_O
     slot = front - start
-    if norm(slot) <= 1e-12:
+    if norm(slot) <= NO_SLOT_M:
         return geom.perimeter_m
     a, e_w, e_h = section_frame(geom, kin.R_WO.T @ kin.R_WF)
     u = slot - np.dot(slot, a) * a
-    if norm(u) <= 1e-12:
+    if norm(u) <= NO_SLOT_M:
         return geom.perimeter_m
     _, face = section_extents(geom, u / norm(u), e_w, e_h)
-    at_front = norm(tine.Q_O - front) <= 1e-9
+    at_front = norm(tine.Q_O - front) <= AT_FRONT_M
     return geom.perimeter_m - face * (1.0 if at_front else 2.0)
 
 
@@ -483,7 +488,7 @@ def kerf_shift(geom, tine: TineState, lateral_O: np.ndarray, depth: float, mech,
     slot = front - start
     length = norm(slot)
     shift = np.zeros(3)
-    if length > 1e-12:  # slide within the slot
+    if length > NO_SLOT_M:  # slide within the slot
         e = slot / length
         s = float(np.dot(q - start, e))
         along = float(np.dot(lateral_O, e)) / (2 * k)
@@ -494,7 +499,7 @@ def kerf_shift(geom, tine: TineState, lateral_O: np.ndarray, depth: float, mech,
     if size > bearing:  # the tissue beside the tine fails: the slot grows
         free = q + shift
         shift = shift + (size - bearing) / (2 * k) * residual / size
-        at_front = length <= 1e-12 or norm(free - front) <= 1e-9
+        at_front = length <= NO_SLOT_M or norm(free - front) <= AT_FRONT_M
         tine.kerf_O = (start if at_front else free, q + shift)
     if shift[0] == 0.0 and shift[1] == 0.0 and shift[2] == 0.0:
         return None
