@@ -104,8 +104,10 @@ class _CellCounts:
     down: np.ndarray  # of them, failures in the new run
     fail: np.ndarray  # re-simulated stored failures, recorded in both runs
     up: np.ndarray  # of them, successes in the new run
-    known_successes: np.ndarray  # the regeneration's successes among the known trials
-    known_trials: np.ndarray  # its recorded trials among them (stored ones not re-simulated too)
+    # The regeneration's recorded trials whose labels are known, and their successes: the
+    # re-simulated ones of a selected cell, every stored one of a cell the run left out.
+    known_successes: np.ndarray
+    known_trials: np.ndarray
     succ_left: np.ndarray  # stored successes of selected cells not re-simulated
     fail_left: np.ndarray
 
