@@ -54,11 +54,19 @@ EVAL_PRETRAIN = "TA_or_TV"  # D_p
 # matrix (learning.bandits.gram, the fast default) or "primal" over the contexts
 # (LinearUCBModel, the online loop's; equal to rounding, kept as the reference).
 REPRESENTATIONS = ("dual", "primal")
-# How the tuning's alpha is chosen (:func:`choose_alpha`).
-ALPHA_CHOICES = ("paired_se", "argmax")
 # The paper's own tuned alpha (shared/docs/method.md: "the paper's convergence peaked inside
 # its alpha grid, at 0.1"): the choice among alphas the tuning cannot tell apart.
 PAPER_ALPHA = 0.1
+# How the tuning's alpha may be chosen (:func:`choose_alpha`), the default first.
+ALPHA_CHOICE_RULES = {
+    "paired_se": (
+        "the best mean convergence, unless other alphas lie within one standard error of it, "
+        "paired by pretraining setting and data seed; then, of those, the one nearest the "
+        f"paper's {PAPER_ALPHA:g}"
+    ),
+    "argmax": "the best mean convergence",
+}
+ALPHA_CHOICES = tuple(ALPHA_CHOICE_RULES)
 
 
 @dataclass(frozen=True)
@@ -294,10 +302,16 @@ def evaluation_cells(config: ExperimentConfig, alpha: float) -> list[Cell]:
     return cells
 
 
+def tuning_once(tuning: pd.DataFrame) -> pd.DataFrame:
+    """The tuning's episodes scored under one workload model: LinUCB never asks, so its
+    episodes are the same under each, and every one is listed once per model."""
+    return tuning[tuning["scored_workload"] == tuning["scored_workload"].iloc[0]]
+
+
 def alpha_curve(tuning: pd.DataFrame, kappa_column: str = "r_kappa") -> pd.DataFrame:
     """Mean convergence (``kappa_column``) and r_task per alpha over every pretraining
     setting and data seed, in alpha order: the whole tuning curve."""
-    once = tuning[tuning["scored_workload"] == tuning["scored_workload"].iloc[0]]
+    once = tuning_once(tuning)
     curve = once.groupby("alpha")[[kappa_column, "r_task"]].mean().reset_index()
     return curve.rename(columns={kappa_column: "r_kappa"}).sort_values("alpha")
 
@@ -328,10 +342,13 @@ def indistinguishable_alphas(tuning: pd.DataFrame, kappa_column: str, best: floa
     """The alphas whose convergence lies within one paired standard error of ``best``'s
     (``best`` included): mean (best - alpha) over the episodes both ran <= its standard
     error. With a single episode per alpha no standard error exists: only ``best``."""
-    once = tuning[tuning["scored_workload"] == tuning["scored_workload"].iloc[0]]
-    wide = once.pivot_table(
-        index=["pretrain", "data_seed"], columns="alpha", values=kappa_column, aggfunc="mean"
-    ).dropna(axis=1)
+    wide = (
+        tuning_once(tuning)
+        .pivot_table(
+            index=["pretrain", "data_seed"], columns="alpha", values=kappa_column, aggfunc="mean"
+        )
+        .dropna(axis=1)
+    )
     if best not in wide.columns or len(wide) < 2:
         return [best]
     close = []

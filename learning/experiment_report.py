@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from learning.experiment import ExperimentResult
+from learning.experiment import ExperimentResult, tuning_once
 from learning.readings import CL_SCALE_TITLES, Reading
 from learning.scoring import METHODS, METRIC_KINDS
 from learning.workload import MODELS
@@ -24,7 +24,7 @@ def _pm(mean: float, std: float) -> str:
 def tuning_summary(tuning: pd.DataFrame) -> pd.DataFrame:
     """Mean and std over seeds of r_kappa (both tie rules) and r_task per (pretraining
     setting, alpha)."""
-    once = tuning[tuning["scored_workload"] == tuning["scored_workload"].iloc[0]]
+    once = tuning_once(tuning)
     cols = [c for c in tuning.columns if c.startswith("r_kappa")] + ["r_task"]
     g = once.groupby(["pretrain", "alpha"])[cols].agg(["mean", "std"])
     g.columns = [f"{a}_{b}" for a, b in g.columns]

@@ -100,17 +100,6 @@ def _paper_table_name(workload: str, metric: str) -> str:
     return "the paper's main-workload M_wc tables (cells not in this repository)"
 
 
-# How the grid line states the tuning's choice of alpha (learning.experiment.choose_alpha).
-ALPHA_CHOICE_TEXT = {
-    "paired_se": (
-        "Alpha: the best mean convergence, unless other alphas lie within one standard error "
-        "of it, paired by pretraining setting and data seed; then, of those, the one nearest "
-        "the paper's 0.1 (`--alpha-choice paired_se`)."
-    ),
-    "argmax": "Alpha: the best mean convergence (`--alpha-choice argmax`).",
-}
-
-
 def evidence_markdown(real: list[DatasetRun], within: DatasetRun | None = None) -> list[str]:
     """The arithmetic that chooses each default, from the real table's runs (and the first
     seed tuned under ``WITHIN_READING``)."""
@@ -237,7 +226,8 @@ def write_outputs(runs: list[DatasetRun], out: Path, doc: Path, seconds: float) 
         f"w {', '.join(f'{w:g}' for w in cfg.w_values)}; {cfg.env.trials_per_item} "
         f"attempts per item, items in {cfg.env.order}. Master seeds per dataset: {seeds} "
         "(a real-table seed also draws new synthetic contexts). "
-        f"{ALPHA_CHOICE_TEXT[cfg.alpha_choice]} "
+        f"Alpha: {experiment.ALPHA_CHOICE_RULES[cfg.alpha_choice]} "
+        f"(`--alpha-choice {cfg.alpha_choice}`). "
         f"Whole run: {seconds:.0f} s on {os.cpu_count()} cores.",
         "",
         f"**Default reading:** {DEFAULT_READING.describe()} (`{DEFAULT_READING.label}`).",

@@ -57,15 +57,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_alpha_choice(p: argparse.ArgumentParser) -> None:
     """--alpha-choice (learning.experiment.choose_alpha)."""
-    from learning.experiment import ALPHA_CHOICES, PAPER_ALPHA
+    from learning.experiment import ALPHA_CHOICE_RULES, ALPHA_CHOICES
 
+    rules = "; ".join(f"{name}: {text}" for name, text in ALPHA_CHOICE_RULES.items())
     p.add_argument(
         "--alpha-choice",
         choices=ALPHA_CHOICES,
         default=ALPHA_CHOICES[0],
-        help="how the tuning chooses alpha: paired_se (default) takes the best mean "
-        "convergence unless others lie within one paired standard error of it, and then the "
-        f"one of those nearest the paper's {PAPER_ALPHA:g}; argmax takes the best mean",
+        help=f"how the tuning chooses alpha (default {ALPHA_CHOICES[0]}). {rules}",
     )
 
 
