@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 import tempfile
 import time
@@ -39,19 +38,14 @@ sys.path.insert(0, os.getcwd())  # the code under test, ahead of the editable in
 def scene_copies_with(root: Path, key: str, value: float) -> dict[str, Path]:
     """The shipped scene files with ``plant_config``'s numeric field ``key`` set to
     ``value``, written below ``root``."""
-    from manipulation.scene_spec import scene_names, scenes_dir
+    from manipulation.scene_spec import scene_names, scene_text_with
 
-    pattern = re.compile(rf"^(\s*{key}:\s*)([0-9.eE+-]+)", re.MULTILINE)
     out = root / f"{key}_{value:g}"
     out.mkdir(parents=True, exist_ok=True)
     files = {}
     for name in scene_names():
-        text = (scenes_dir() / f"{name}.yaml").read_text()
-        changed, n = pattern.subn(lambda m: f"{m.group(1)}{value!r}", text)
-        if n != 1:
-            raise SystemExit(f"{name}.yaml: expected one {key}, found {n}")
         files[name] = out / f"{name}.yaml"
-        files[name].write_text(changed)
+        files[name].write_text(scene_text_with(name, key, value))
     return files
 
 

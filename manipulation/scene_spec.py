@@ -108,6 +108,21 @@ def scene_path(name_or_path: str | Path) -> Path:
     return scenes_dir() / f"{text}.yaml"
 
 
+def scene_text_with(name: str, key: str, value: float) -> str:
+    """The shipped scene file ``name`` as text, with its one numeric ``plant_config`` field
+    ``key`` (e.g. ``time_step``) set to ``value``: a scene copy for probes of the plant's
+    settings (bench/bench_timestep.py, bench/bench_margin.py). ConfigError unless the file
+    sets ``key`` exactly once."""
+    import re
+
+    text = scene_path(name).read_text()
+    pattern = re.compile(rf"^(\s*{re.escape(key)}:\s*)([0-9.eE+-]+)", re.MULTILINE)
+    changed, n = pattern.subn(lambda m: f"{m.group(1)}{value!r}", text)
+    if n != 1:
+        raise ConfigError(f"scene {name}: {key}", f"set {n} times", "set exactly once")
+    return changed
+
+
 def _number(where: str, value, lo: float, hi: float) -> float:
     if isinstance(value, str):  # PyYAML reads "5.0e4" (no exponent sign) as a string
         try:

@@ -128,15 +128,10 @@ def test_on_the_lettuce_bed_the_tines_go_through_the_leaf():
 
 def _scene_at_step(tmp_path, name: str, dt: float) -> str:
     """The shipped scene file ``name`` with its plant's time step set to ``dt``."""
-    import re
+    from manipulation.scene_spec import scene_text_with
 
-    from manipulation.scene_spec import scenes_dir
-
-    text = (scenes_dir() / f"{name}.yaml").read_text()
-    changed, n = re.subn(r"^(\s*time_step:\s*)[0-9.eE+-]+", rf"\g<1>{dt!r}", text, flags=re.M)
-    assert n == 1
     path = tmp_path / f"{name}.yaml"
-    path.write_text(changed)
+    path.write_text(scene_text_with(name, "time_step", dt))
     return str(path)
 
 

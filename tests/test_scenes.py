@@ -18,6 +18,7 @@ from manipulation.scene_spec import (
     load_scene,
     sample_food_pose,
     scene_names,
+    scene_text_with,
 )
 
 SCENES = ["isolated", "lettuce", "wall"]
@@ -43,6 +44,23 @@ def test_a_scene_file_is_parsed_again_only_when_its_text_changes(tmp_path):
     assert load_scene(path).placement.jitter_m == 0.025
     path.write_text(text)
     assert load_scene(path) is first
+
+
+@pytest.mark.parametrize("scene", SCENES)
+@pytest.mark.parametrize("key, value", [("time_step", 0.0025), ("hydroelastic_margin", 2.0e-4)])
+def test_a_scene_copy_changes_one_plant_setting(tmp_path, scene, key, value):
+    """scene_text_with changes the one field and nothing else the scene says."""
+    path = tmp_path / f"{scene}.yaml"
+    path.write_text(scene_text_with(scene, key, value))
+    shipped, copy = load_scene(scene), load_scene(path)
+    assert getattr(copy.plant, key) == value != getattr(shipped.plant, key)
+    assert copy.placement == shipped.placement and copy.wall == shipped.wall
+    assert copy.bed == shipped.bed
+
+
+def test_a_scene_copy_of_a_field_the_scene_does_not_set_is_refused():
+    with pytest.raises(ConfigError, match="contact_stiffness.*set exactly once"):
+        scene_text_with("isolated", "contact_stiffness", 1.0)
 
 
 @pytest.mark.parametrize("scene", SCENES)
