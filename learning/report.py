@@ -11,10 +11,12 @@ From a dataset (docs/dataset.md; :func:`manipulation.dataset.load_dataset`):
 - failure-reason counts per food x action (pooled over the scenes);
 - the comparison with the real robot (:func:`learning.calibration.compare_to_reference`),
   over the trials the real protocol would have recorded (:func:`calibration_table`), with
-  the pooled Spearman's sampling spread and what the real table itself allows
-  (:mod:`learning.reference_limits`).
+  the pooled Spearman's sampling spread, what the real table itself allows
+  (:mod:`learning.reference_limits`) and what each scene does against isolation, simulated
+  and real (:mod:`learning.scene_effects`).
 
-:func:`write_report` writes CSV and Markdown tables and two heatmaps; :func:`pooled_rates`
+:func:`write_report` writes CSV and Markdown tables, two heatmaps and a scatter of the scene
+effects; :func:`pooled_rates`
 is the ``--json`` content, ``{food: {action: rate}}``.
 """
 
@@ -31,6 +33,7 @@ from learning import calibration
 from learning.calibration import POOLED, best_actions, rate_matrix, scene_order
 from learning.fit_leverage import Leverage, leverage_of
 from learning.reference_limits import ReferenceLimits, limits_of
+from learning.scene_effects import SceneEffect, effect_cells, scene_effects_of
 from learning.shipped import DATASET_DIR
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
@@ -213,6 +216,7 @@ class Report:
     n_unrecorded: int = 0  # trials left out of the calibration (UNRECORDED_REASONS)
     limits: ReferenceLimits | None = None  # what the real table allows, if computable
     leverage: Leverage | None = None  # the cells the pooled fit hangs on, if computable
+    scene_effects: tuple[SceneEffect, ...] = ()  # each scene against isolation, if computable
 
     @property
     def n_trials(self) -> int:
@@ -251,6 +255,7 @@ def build_report(
         spread=_spread(result),
         limits=_limits(result),
         leverage=_leverage(result),
+        scene_effects=_scene_effects(result),
         n_unrecorded=len(trials) - len(recorded_trials(trials)) if recorded_only else 0,
     )
 
@@ -261,7 +266,14 @@ def _calibration_lines(report: Report) -> list[str]:
     spread = ["  " + report.spread.line()] if report.spread else []
     limits = ["  " + line for line in report.limits.lines()] if report.limits else []
     leverage = ["  " + line for line in report.leverage.lines()] if report.leverage else []
-    return [*report.calibration.summary_lines(), *spread, *limits, *leverage]
+    effects = []
+    if report.scene_effects:
+        effects = [
+            "  scene effects (a scene's rate minus isolation's, per food and action; "
+            "learning.scene_effects):",
+            *("    " + e.line() for e in report.scene_effects),
+        ]
+    return [*report.calibration.summary_lines(), *spread, *limits, *leverage, *effects]
 
 
 def _unrecorded_line(report: Report) -> str:
@@ -289,6 +301,23 @@ def _leverage(result: calibration.CalibrationResult) -> Leverage | None:
         return leverage_of(result.compared_pooled_cells)
     except BitesimError:
         return None
+
+
+def _scene_effects(result: calibration.CalibrationResult) -> tuple[SceneEffect, ...]:
+    """Each scene's effects against isolation (seeded like the spread), or () where the
+    comparison has no isolated cells or no other scene."""
+    try:
+        return scene_effects_of(result.cells, SPREAD_RESAMPLES, SPREAD_SEED)
+    except BitesimError:
+        return ()
+
+
+def _effect_table(report: Report) -> pd.DataFrame | None:
+    """The per-cell scene effects, simulated and real, or None where there are none."""
+    if not report.scene_effects:
+        return None
+    cells = effect_cells(report.calibration.cells)
+    return cells[["scene", "food", "action", "sim_effect", "real_effect"]]
 
 
 def _spread(result: calibration.CalibrationResult) -> calibration.SpearmanSpread | None:
@@ -500,10 +529,42 @@ def plot_calibration(report: Report, path: Path) -> Path | None:
     return path
 
 
+def plot_scene_effects(report: Report, path: Path) -> Path | None:
+    """Per scene, each cell's simulated effect (its rate there minus in isolation) against
+    the real one, with the correlations (None if there are no effects)."""
+    from matplotlib.figure import Figure
+
+    table = _effect_table(report)
+    if table is None:
+        return None
+    effects = {e.scene: e for e in report.scene_effects}
+    scenes = [s for s in scene_order(table["scene"].unique()) if s in effects]
+    fig = Figure(figsize=(5.2 * len(scenes), 5.0), layout="tight")
+    axes = np.atleast_1d(fig.subplots(1, len(scenes), sharey=True))
+    for ax, scene in zip(axes, scenes, strict=True):
+        g, e = table[table["scene"] == scene], effects[scene]
+        ax.axhline(0, color="0.8", lw=0.8)
+        ax.axvline(0, color="0.8", lw=0.8)
+        ax.plot([-1, 1], [-1, 1], color="0.6", lw=0.8, ls="--")
+        ax.scatter(g["real_effect"], g["sim_effect"], s=18, alpha=0.7)
+        ax.set(xlim=(-1.05, 1.05), ylim=(-1.05, 1.05), aspect="equal")
+        ax.set_xlabel(f"real: rate {scene} - rate {e.baseline}")
+        ax.set_title(
+            f"{scene}: Spearman {e.spearman:.2f} (ceiling {e.ceiling_median:.2f})", fontsize=10
+        )
+    axes[0].set_ylabel("simulated: the same difference")
+    fig.savefig(path, dpi=120)
+    return path
+
+
 # --------------------------------------------------------------------- files
 def _csv(frame: pd.DataFrame, path: Path) -> Path:
     frame.to_csv(path, index=False)
     return path
+
+
+def _csv_or_none(frame: pd.DataFrame | None, path: Path) -> Path | None:
+    return None if frame is None else _csv(frame, path)
 
 
 def _text(text: str, path: Path) -> Path:
@@ -521,10 +582,12 @@ def write_report(report: Report, out_dir: str | Path) -> list[Path]:
         "best_actions.csv": lambda p: _csv(report.best, p),
         "failures.csv": lambda p: _csv(report.failures, p),
         "calibration_cells.csv": lambda p: _csv(report.calibration.cells, p),
+        "scene_effects.csv": lambda p: _csv_or_none(_effect_table(report), p),
         "pooled_rates.json": lambda p: write_json(report, p),
         "report.md": lambda p: _text(markdown_text(report), p),
         "success_heatmap.png": lambda p: plot_heatmap(report, p),
         "calibration_heatmap.png": lambda p: plot_calibration(report, p),
+        "scene_effects.png": lambda p: plot_scene_effects(report, p),
     }
     written = []
     try:

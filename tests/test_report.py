@@ -241,8 +241,16 @@ def test_cli_report_writes_files_json_and_prints_the_comparison(robot_like, tmp_
     assert all(isinstance(v, float) for rates in pooled.values() for v in rates.values())
     for name in ("success_rates.csv", "failures.csv", "best_actions.csv", "report.md"):
         assert (out / name).stat().st_size > 0
-    for name in ("success_heatmap.png", "calibration_heatmap.png"):
+    for name in ("success_heatmap.png", "calibration_heatmap.png", "scene_effects.png"):
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The robot's own per-scene counts: every scene effect is the real one.
+    assert "wall - isolated: Spearman 1.000, Pearson 1.000 over 51 cells" in text
+    assert "lettuce - isolated: Spearman 1.000" in text
+    effects = pd.read_csv(out / "scene_effects.csv")
+    assert list(effects.columns) == ["scene", "food", "action", "sim_effect", "real_effect"]
+    assert len(effects) == 102 and np.allclose(
+        effects["sim_effect"], effects["real_effect"], atol=0.01
+    )
     table = pd.read_csv(out / "success_rates.csv")
     assert {"food", "scene", "action", "trials", "successes", "rate", "ci_low", "ci_high"} <= set(
         table.columns
