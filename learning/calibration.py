@@ -225,6 +225,10 @@ class CalibrationResult:
     best_pitch: tuple[PitchAgreement, ...]  # one per calibration food
     pitch_foods: dict[str, tuple[str, ...]]  # pitch -> simulated foods whose best pitch it is
     targets: tuple[TargetCheck, ...]
+    # Where the real rates came from; the targets are the calibration set's and are printed
+    # only against the shipped reference (``targets_apply``).
+    reference_source: str = REFERENCE_SOURCE
+    targets_apply: bool = True
 
     @property
     def passed(self) -> bool:
@@ -258,7 +262,8 @@ class CalibrationResult:
 
     def summary_lines(self) -> list[str]:
         n_foods = len(self.best_pitch)
-        lines = [f"calibration against the real robot ({REFERENCE_SOURCE}; {n_foods} foods):"]
+        source = self.reference_source
+        lines = [f"calibration against the real robot ({source}; {n_foods} foods):"]
         for label, s in (("per-scene cells", self.per_scene), ("pooled cells", self.pooled)):
             lines.append(
                 f"  {label + ':':17s}Spearman {s.spearman:.3f}, MAE {s.mae:.3f} over "
@@ -273,7 +278,13 @@ class CalibrationResult:
             lines.append(
                 f"    {p.food:14s} real {p.real_pitch} ({p.real_action}), sim {sim}{tie}: {mark}"
             )
-        lines.extend("  " + t.line() for t in self.targets)
+        if self.targets_apply:
+            lines.extend("  " + t.line() for t in self.targets)
+        else:
+            lines.append(
+                "  targets: not checked (they are the calibration set's, against the shipped "
+                "reference models/reference/real_robot_success.csv)"
+            )
         return lines
 
 

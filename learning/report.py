@@ -22,6 +22,7 @@ is the ``--json`` content, ``{food: {action: rate}}``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -234,16 +235,23 @@ SPREAD_SEED = 0
 
 
 def build_report(
-    dataset, reference: pd.DataFrame | None = None, recorded_only: bool = True
+    dataset,
+    reference: pd.DataFrame | None = None,
+    recorded_only: bool = True,
+    reference_source: str | None = None,
 ) -> Report:
     """The report of a :class:`manipulation.dataset.store.Dataset` (or anything with
     ``trials``, ``manifest`` and ``root``) against the real-robot reference (default: the
     shipped one), over the trials the real protocol records (``recorded_only``, the default;
-    :func:`calibration_table`) or over every trial."""
+    :func:`calibration_table`) or over every trial. ``reference_source`` names another
+    reference (e.g. its file): the comparison then says so and leaves the calibration
+    set's targets unchecked."""
     trials = dataset.trials
     table = success_table(trials)
     compared = calibration_table(trials) if recorded_only else table
     result = calibration.compare_to_reference(compared, reference)
+    if reference_source is not None:
+        result = dataclasses.replace(result, reference_source=reference_source, targets_apply=False)
     return Report(
         source=str(getattr(dataset, "root", "")),
         manifest=dict(getattr(dataset, "manifest", {}) or {}),

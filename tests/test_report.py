@@ -274,6 +274,60 @@ def test_cli_report_all_trials_compares_every_trial(robot_like, tmp_path, capsys
     assert "left out of the comparison" not in text
 
 
+def _kiwi_reference(path: Path, pooled: bool = True) -> Path:
+    """A real-robot table of kiwi alone, at the robot-like dataset's own kiwi rates."""
+    rows = [
+        (scene, action, (4 if action == "TV-0" else 1) / 5, 5)
+        for scene in SCENES
+        for action in ACTIONS
+    ]
+    if pooled:
+        rows += [(POOLED, action, (4 if action == "TV-0" else 1) / 5, 15) for action in ACTIONS]
+    frame = pd.DataFrame(rows, columns=["scene", "action", "rate", "trials"]).assign(food="kiwi")
+    frame[["food", "scene", "action", "rate", "trials"]].to_csv(path, index=False)
+    return path
+
+
+def test_cli_report_compares_with_another_reference_and_leaves_the_targets(
+    robot_like, tmp_path, capsys
+):
+    """Foods whose real rates are not shipped (the hold-out set) are compared by the same
+    code, from their own table; the calibration set's targets are not applied to them."""
+    ref = _kiwi_reference(tmp_path / "kiwi.csv")
+    argv = ["report", "--dataset", str(robot_like), "--out", str(tmp_path / "o")]
+    assert main([*argv, "--reference", str(ref)]) == 0
+    text = capsys.readouterr().out
+    assert f"calibration against the real robot ({ref}; 1 foods)" in text
+    assert re.search(r"pooled cells: +Spearman 1\.000, MAE \S+ over 6 cells", text)
+    assert "kiwi           real TV (TV-0), sim TV (TV-0): agree" in text
+    assert "targets: not checked" in text and "[PASS]" not in text and "[FAIL]" not in text
+    cells = pd.read_csv(tmp_path / "o" / "calibration_cells.csv")
+    assert set(cells["food"]) == {"kiwi"}
+
+
+@pytest.mark.parametrize(
+    "write, expect",
+    [
+        (lambda p: _kiwi_reference(p, pooled=False), "no rows of scene 'pooled'"),
+        (lambda p: p.write_text("food,scene,action,rate\nkiwi,pooled,VS-0,0.5\n"), "trials"),
+        (
+            lambda p: p.write_text("food,scene,action,rate,trials\nkiwi,pooled,XX-0,0.5,5\n"),
+            "unknown action",
+        ),  # fmt: skip
+        (lambda p: None, "reference success table missing"),
+    ],
+)
+def test_cli_a_bad_reference_is_a_one_line_error(robot_like, tmp_path, capsys, write, expect):
+    ref = tmp_path / "ref.csv"
+    write(ref)
+    argv = ["report", "--dataset", str(robot_like), "--out", str(tmp_path / "o")]
+    assert main([*argv, "--reference", str(ref)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("bitesim report: error: ") and expect in err, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "o").exists()  # nothing written for a run that cannot compare
+
+
 def test_cli_missing_dataset_is_a_one_line_error(tmp_path, capsys, monkeypatch):
     assert main(["report", "--dataset", str(tmp_path / "nope"), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
