@@ -3,7 +3,7 @@
 Success rate per food x action (pooled and per scene, with counts and Wilson 95% intervals),
 the best action per food, the D_p/D_v split, failure reasons, and the comparison with the
 real-robot success rates (Spearman, MAE, best pitch, the calibration targets; or, with
-``--reference FILE``, against another real-robot table, e.g. foods held out of the
+--reference FILE, against another real-robot table, e.g. foods held out of the
 calibration, with the targets unchecked). Writes CSV, Markdown and heatmaps.
 """
 
