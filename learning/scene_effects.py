@@ -83,7 +83,9 @@ def effect_cells(cells: pd.DataFrame, baseline: str = BASELINE_SCENE) -> pd.Data
     rows = []
     for scene in scene_order(set(have["scene"]) - {baseline}):
         other = have[have["scene"] == scene].set_index(_KEYS)
-        both = other.join(base, how="inner", rsuffix="_base")
+        both = other.merge(
+            base, left_index=True, right_index=True, how="inner", suffixes=("", "_base")
+        )
         rows.append(
             pd.DataFrame(
                 {
