@@ -114,7 +114,8 @@ def success_table(trials: pd.DataFrame) -> pd.DataFrame:
 # and one in which no tine touched the piece (a system error) was deleted by the
 # experimenter (personalrobotics/ada_demos, DataCollector.cpp at 2d7a35a: "(3) delete";
 # Gordon et al. 2020, Sec. IV-B: attempts with fewer than 2 tines touching by a system
-# error were discarded; docs/calibration_notes.md).
+# error were discarded; docs/calibration_notes.md). A fork the rim or plate stopped before
+# it reached the piece (``blocked``) is no system error: that failure was recorded.
 UNRECORDED_REASONS = ("planning_failed", "missed")
 
 

@@ -362,6 +362,7 @@ def simulate_plan(
             if film is not None:
                 pull = float(np.linalg.norm(film.force_W(film_context)))
                 record.peak_film_n = max(record.peak_film_n, pull)
+            monitor.watch_fork(pc)
             monitor.observe(t, pc)
             if recorder is not None:
                 recorder.step(t, station, pc)

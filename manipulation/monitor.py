@@ -5,7 +5,9 @@ update). It stops the run when the simulation diverges and, once the lift is ove
 the issue's definition of success: the food's lowest point at least ``success_height_m``
 above its support, moving with the fork (drift seen from the fork below
 ``with_fork_drift_m``) and held by at least one tine, from the end of the lift through the
-whole hold. :func:`failure_reason` names a failure from the skewer's history.
+whole hold. :func:`failure_reason` names a failure from the skewer's history, and from
+whether the fork met the plate, its rim or the bed before any tine touched the food
+(:meth:`AcquisitionMonitor.watch_fork`: ``blocked``, a fork stopped on its way).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import numpy as np
 REASONS = (
     "success",
     "missed",
+    "blocked",
     "pushed_away",
     "slipped_off",
     "tore_off",
@@ -78,6 +81,9 @@ class AcquisitionMonitor:
         tines = station.skewer.geometry if station.skewer is not None else []
         self._tips_F = np.array([g.tip_F for g in tines]).reshape(-1, 3)
         self._p_FO_start = None
+        self._fork_geometries = frozenset(station.plant.GetCollisionGeometriesForBody(self._fork))
+        self._support_geometries = station.support_geometry_ids()
+        self.fork_blocked = False  # the fork met the support before any tine touched the food
         self.held_since: float | None = None
         self.diverged = False
         # Where the food's translational velocity v_WO sits in the plant's state [q; v]:
@@ -98,6 +104,27 @@ class AcquisitionMonitor:
         if not (finite and speed <= self.criteria.max_food_speed_m_s):
             self.diverged = True
         return self.diverged
+
+    def watch_fork(self, pc) -> None:
+        """Until a tine first touches the food: note whether the fork touches the plate, its
+        rim or the bed (``fork_blocked``). A fork that meets them first is stopped on its
+        way, as the robot's was when its entry hit the rim: a failure the real data
+        collection recorded, not the plan missing the food (``missed``)."""
+        skewer = self._skewer
+        if self.fork_blocked or skewer is None or skewer.any_touched():
+            return
+        results = self._plant.get_contact_results_output_port().Eval(pc)
+        pairs = []
+        for i in range(results.num_point_pair_contacts()):
+            pair = results.point_pair_contact_info(i).point_pair()
+            pairs.append((pair.id_A, pair.id_B))
+        for i in range(results.num_hydroelastic_contacts()):
+            surface = results.hydroelastic_contact_info(i).contact_surface()
+            pairs.append((surface.id_M(), surface.id_N()))
+        fork, support = self._fork_geometries, self._support_geometries
+        self.fork_blocked = any(
+            (a in fork and b in support) or (b in fork and a in support) for a, b in pairs
+        )
 
     def observe(self, t: float, pc) -> None:
         """Judge the state at time ``t`` (after the skewer's update of this step)."""
@@ -152,15 +179,16 @@ class AcquisitionMonitor:
             return False, "sim_diverged"
         if self.held_throughout:
             return True, "success"
-        return False, failure_reason(self._skewer)
+        return False, failure_reason(self._skewer, self.fork_blocked)
 
 
-def failure_reason(skewer) -> str:
-    """Why the food was not acquired, from the skewer's history: never touched (missed),
-    touched but never pierced (pushed_away), or pierced and lost: tore_off if any tine tore
-    out, else slipped_off."""
+def failure_reason(skewer, fork_blocked: bool = False) -> str:
+    """Why the food was not acquired, from the skewer's history: never touched (blocked if
+    the fork met the plate, its rim or the bed first, else missed), touched but never
+    pierced (pushed_away), or pierced and lost: tore_off if any tine tore out, else
+    slipped_off."""
     if skewer is None or not skewer.any_touched():
-        return "missed"
+        return "blocked" if fork_blocked else "missed"
     if not skewer.any_punctured():
         return "pushed_away"
     reasons = [t.release_reason for t in skewer.tines if t.release_reason]

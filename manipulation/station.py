@@ -113,6 +113,15 @@ class Station:
         """The fork's tine-tip frame T."""
         return self.plant.GetFrameByName("tine_tip")
 
+    def support_geometry_ids(self) -> frozenset:
+        """The collision geometries of what the food rests on or against: the plate's body
+        (its well and rim) and the lettuce bed's, where there is one."""
+        plant = self.plant
+        bodies = [_frame(plant, self.scene.plate_frame).body()]
+        if plant.HasBodyNamed("bed"):
+            bodies.append(plant.GetBodyByName("bed"))
+        return frozenset(g for b in bodies for g in plant.GetCollisionGeometriesForBody(b))
+
     def support_height_m(self) -> float:
         """Height (W) of the surface the food rests on: the plate's well or the bed's top."""
         X_WP = _frame(self.plant, self.scene.plate_frame).CalcPoseInWorld(

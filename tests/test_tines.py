@@ -208,3 +208,6 @@ def test_failure_reasons_follow_the_tines_history(tines, reason):
     )
     assert failure_reason(skewer) == reason
     assert failure_reason(None) == "missed"
+    # A fork that met the support first is blocked only if no tine ever touched the food.
+    blocked = failure_reason(skewer, fork_blocked=True)
+    assert blocked == ("blocked" if reason == "missed" else reason)

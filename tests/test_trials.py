@@ -129,6 +129,15 @@ def test_sim_diverged_is_detected_and_never_a_success(monkeypatch):
     assert record.sim_time_s < normal.sim_time_s - 0.5  # stopped, not run to the end
 
 
+def test_a_fork_stopped_by_the_rim_is_blocked_not_missed():
+    """A shipped wall trial whose fork lands on the rim (bench/probe_fork_rim.py: ~100 N on
+    it, no tine on the grape) is a failure the robot recorded: ``blocked``. The same plan
+    beside a piece in isolation, where the fork meets nothing, stays ``missed``."""
+    record = run_trial("wall", "grape", "VS-0", 2692855026294410451)
+    assert record.reason == "blocked" and record.tines_punctured == 0, record.summary()
+    assert record.peak_force_n == 0.0  # no tine touched the grape
+
+
 def test_the_reasons_are_the_documented_set():
     """REASONS (what the monitor and the runner can return) is exactly the set of labels
     docs/physics.md documents: success and the failures its Labels section names."""
