@@ -225,7 +225,9 @@ class ReferenceLimits:
     symmetric: Ceiling
     pairs: pd.DataFrame  # replicate_pairs()
 
-    def lines(self) -> list[str]:
+    def lines(self, with_target: bool = True) -> list[str]:
+        """The report's lines; ``with_target``: also how often the redraws reach the
+        calibration set's best-pitch target (left out against another reference)."""
         s, y = self.sampling, self.symmetric
         differ = self.pairs[self.pairs["differs"]]
         named = "; ".join(
@@ -247,17 +249,17 @@ class ReferenceLimits:
             f"{y.spearman:.3f}, MAE {y.mae:.3f}; sampled {y.sampled_median:.3f} "
             f"[{y.sampled_low:.3f}, {y.sampled_high:.3f}], MAE {y.sampled_mae:.3f}",
             "  best pitch, a tie not counted, in the same redraws: the real rates agree for "
-            + _pitch_text(s.best_pitch)
+            + _pitch_text(s.best_pitch, with_target)
             + "; the symmetric simulator for "
-            + _pitch_text(y.best_pitch),
+            + _pitch_text(y.best_pitch, with_target),
         ]
 
 
-def _pitch_text(p: PitchCeiling) -> str:
-    return (
-        f"{p.median:g} of {p.foods} [{p.low:g}, {p.high:g}], >= {p.target} in "
-        f"{100 * p.at_target:.0f}% of redraws"
-    )
+def _pitch_text(p: PitchCeiling, with_target: bool = True) -> str:
+    text = f"{p.median:g} of {p.foods} [{p.low:g}, {p.high:g}]"
+    if with_target:
+        text += f", >= {p.target} in {100 * p.at_target:.0f}% of redraws"
+    return text
 
 
 def limits_of(cells: pd.DataFrame, resamples: int = 1000, seed: int = 0) -> ReferenceLimits:

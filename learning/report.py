@@ -273,7 +273,8 @@ def _calibration_lines(report: Report) -> list[str]:
     """The comparison's summary lines, then the pooled Spearman's spread, what the real
     table allows and the cells the fit hangs on, where there are."""
     spread = ["  " + report.spread.line()] if report.spread else []
-    limits = ["  " + line for line in report.limits.lines()] if report.limits else []
+    with_target = report.calibration.targets_apply
+    limits = ["  " + line for line in report.limits.lines(with_target)] if report.limits else []
     leverage = ["  " + line for line in report.leverage.lines()] if report.leverage else []
     effects = []
     if report.scene_effects:

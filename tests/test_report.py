@@ -301,6 +301,7 @@ def test_cli_report_compares_with_another_reference_and_leaves_the_targets(
     assert re.search(r"pooled cells: +Spearman 1\.000, MAE \S+ over 6 cells", text)
     assert "kiwi           real TV (TV-0), sim TV (TV-0): agree" in text
     assert "targets: not checked" in text and "[PASS]" not in text and "[FAIL]" not in text
+    assert "the real rates agree for 1 of 1 [1, 1];" in text and "% of redraws" not in text
     cells = pd.read_csv(tmp_path / "o" / "calibration_cells.csv")
     assert set(cells["food"]) == {"kiwi"}
 
