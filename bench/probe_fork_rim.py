@@ -27,20 +27,19 @@ from step_recorder import StepRecorder  # noqa: E402
 
 from manipulation.contacts import contact_pairs  # noqa: E402
 from manipulation.execute import run_trial  # noqa: E402
+from models.tools.generate_plate import RADIUS_M, RIM_SEGMENTS  # noqa: E402
 
-# The fork's tine tips in its mount frame F (models/fork/fork.urdf: tines at x = +-2.75,
-# +-8.25 mm, 35 mm long, centred at z = 147.5 mm) and the rim's inner radius in the plate
-# frame (models/plate/plate.urdf: 6 mm thick segments centred at r = 108 mm).
-P_F_TIPS = np.array([[x, 0.0, 0.165] for x in (-0.00825, -0.00275, 0.00275, 0.00825)])
-RIM_INNER_RADIUS_M = 0.108 - 0.003
-# The rim's 32 inner faces (models/tools/generate_plate.py): a point's gap to the rim is the
-# least distance to their planes (the polygon is convex).
-RIM_NORMALS = np.array([[np.cos(th), np.sin(th)] for th in 2 * np.pi * np.arange(32) / 32])
+# The rim's inner faces: RIM_SEGMENTS flat segments whose inner faces lie RADIUS_M from the
+# plate's axis (models/tools/generate_plate.py, which writes models/plate/plate.urdf). A
+# point's gap to the rim is its least distance to their planes (the polygon is convex).
+RIM_NORMALS = np.array(
+    [[np.cos(th), np.sin(th)] for th in 2 * np.pi * np.arange(RIM_SEGMENTS) / RIM_SEGMENTS]
+)
 
 
 def gap_to_rim_m(p_P: np.ndarray) -> float:
     """The least horizontal distance (m) from plate-frame points to the rim's inner faces."""
-    return float(np.min(RIM_INNER_RADIUS_M - p_P[:, :2] @ RIM_NORMALS.T))
+    return float(np.min(RADIUS_M - p_P[:, :2] @ RIM_NORMALS.T))
 
 
 def _owner(label: str) -> str:
@@ -77,7 +76,8 @@ class ForkRimRecorder(StepRecorder):
                 self.food_rim_steps += 1
         X_WF = plant.GetBodyByName("fork_mount").EvalPoseInWorld(plant_context)
         X_WP = plant.GetBodyByName("plate").EvalPoseInWorld(plant_context)
-        p_P = X_WP.inverse().multiply(X_WF.multiply(P_F_TIPS.T)).T
+        p_F_tips = np.array([g.tip_F for g in station.skewer.geometry])
+        p_P = X_WP.inverse().multiply(X_WF.multiply(p_F_tips.T)).T
         self.min_gap_m = min(self.min_gap_m, gap_to_rim_m(p_P))
         X_WO = station.food_body.EvalPoseInWorld(plant_context)
         q_P = X_WP.inverse().multiply(X_WO.multiply(station.food.surface_points().T)).T

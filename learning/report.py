@@ -22,9 +22,8 @@ is the ``--json`` content, ``{food: {action: rate}}``.
 
 from __future__ import annotations
 
-import dataclasses
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +33,7 @@ from learning import calibration
 from learning.calibration import POOLED, best_actions, rate_matrix, scene_order
 from learning.fit_leverage import Leverage, leverage_of
 from learning.reference_limits import ReferenceLimits, limits_of
-from learning.scene_effects import SceneEffect, effect_cells, scene_effects_of
+from learning.scene_effects import SceneEffect, effect_cells, summarize_effects
 from learning.shipped import DATASET_DIR
 from manipulation.errors import BitesimError
 from manipulation.primitives import ACTIONS
@@ -219,6 +218,7 @@ class Report:
     limits: ReferenceLimits | None = None  # what the real table allows, if computable
     leverage: Leverage | None = None  # the cells the pooled fit hangs on, if computable
     scene_effects: tuple[SceneEffect, ...] = ()  # each scene against isolation, if computable
+    scene_effect_cells: pd.DataFrame | None = None  # their per-cell effects (effect_cells)
 
     @property
     def n_trials(self) -> int:
@@ -252,7 +252,8 @@ def build_report(
     compared = calibration_table(trials) if recorded_only else table
     result = calibration.compare_to_reference(compared, reference)
     if reference_source is not None:
-        result = dataclasses.replace(result, reference_source=reference_source, targets_apply=False)
+        result = replace(result, reference_source=reference_source, targets_apply=False)
+    effect_table, effects = _scene_effects(result)
     return Report(
         source=str(getattr(dataset, "root", "")),
         manifest=dict(getattr(dataset, "manifest", {}) or {}),
@@ -264,7 +265,8 @@ def build_report(
         spread=_spread(result),
         limits=_limits(result),
         leverage=_leverage(result),
-        scene_effects=_scene_effects(result),
+        scene_effects=effects,
+        scene_effect_cells=effect_table,
         n_unrecorded=len(trials) - len(recorded_trials(trials)) if recorded_only else 0,
     )
 
@@ -313,21 +315,22 @@ def _leverage(result: calibration.CalibrationResult) -> Leverage | None:
         return None
 
 
-def _scene_effects(result: calibration.CalibrationResult) -> tuple[SceneEffect, ...]:
-    """Each scene's effects against isolation (seeded like the spread), or () where the
-    comparison has no isolated cells or no other scene."""
+def _scene_effects(result: calibration.CalibrationResult):
+    """(per-cell effects, each scene's summary) against isolation, seeded like the spread;
+    (None, ()) where the comparison has no isolated cells or no other scene."""
     try:
-        return scene_effects_of(result.cells, SPREAD_RESAMPLES, SPREAD_SEED)
-    except BitesimError:
-        return ()
+        table = effect_cells(result.cells)
+        return table, summarize_effects(table, SPREAD_RESAMPLES, SPREAD_SEED)
+    except BitesimError:  # also a reference without trial counts: no ceiling to redraw
+        return None, ()
 
 
 def _effect_table(report: Report) -> pd.DataFrame | None:
     """The per-cell scene effects, simulated and real, or None where there are none."""
-    if not report.scene_effects:
-        return None
-    cells = effect_cells(report.calibration.cells)
-    return cells[["scene", "food", "action", "sim_effect", "real_effect"]]
+    cells = report.scene_effect_cells
+    return (
+        None if cells is None else cells[["scene", "food", "action", "sim_effect", "real_effect"]]
+    )
 
 
 def _spread(result: calibration.CalibrationResult) -> calibration.SpearmanSpread | None:

@@ -143,8 +143,14 @@ def scene_effects_of(
     """Each scene's effects against ``baseline``, simulated against real
     (:class:`SceneEffect`, in :func:`learning.calibration.scene_order`), from a comparison's
     per-scene ``cells``."""
+    return summarize_effects(effect_cells(cells, baseline), resamples, seed, baseline)
+
+
+def summarize_effects(
+    effects: pd.DataFrame, resamples: int = 1000, seed: int = 0, baseline: str = BASELINE_SCENE
+) -> tuple[SceneEffect, ...]:
+    """:func:`scene_effects_of` from the per-cell effects :func:`effect_cells` made."""
     check_resampling(resamples, seed)
-    effects = effect_cells(cells, baseline)
     out = []
     for scene in scene_order(effects["scene"].unique()):
         g = effects[effects["scene"] == scene]
