@@ -13,7 +13,11 @@ from the stored fit at all. 360 trials (10 calibration foods x 6
 actions x 3 scenes x 2) take ~3.5 min on 2 cores.
 
 Run: ``.venv/bin/python bench/resimulate_shipped.py [--foods apple banana] [--actions TV-0]
-[--k 2] [--workers 2] [--dataset DIR] [--primitives FILE] [--out changed.parquet]``.
+[--k 2] [--workers 2] [--dataset DIR] [--primitives FILE] [--scenes wall] [--out changed.parquet]``.
+``--scenes``: for a change that touches only those scenes (the wall's placement, the rim's
+shape), every trial of them is re-simulated (``--k 10``) and the rest keep their stored
+labels; the calibration printed is then the regeneration's exactly, with its scene effects,
+at a third of the trials.
 ``--primitives``: run each action by that name from FILE (the form of
 manipulation/primitives.yaml) instead of the shipped primitives, to judge a change of an
 action's geometry the same way; the file must define every selected action. A file that
@@ -59,6 +63,32 @@ def projected_calibration(stored, chosen, new_success, new_reason):
         # not break a tie.
         table.at[i, "rate"] = float(np.clip(round(moved, RATE_DECIMALS), 0.0, 1.0))
     return compare_to_reference(table)
+
+
+def exact_calibration(stored, chosen, new_success, new_reason):
+    """The calibration of the stored dataset with ``chosen``'s trials relabelled (their new
+    labels and reasons, in ``chosen``'s order) and every other trial as stored: the
+    regeneration's, when the change touches only the trials re-simulated (``--scenes`` with
+    every trial of those scenes)."""
+    from learning.calibration import compare_to_reference
+    from learning.report import calibration_table
+
+    relabelled = stored.set_index("trial_id")
+    ids = list(chosen["trial_id"])
+    relabelled.loc[ids, "success"] = list(new_success)
+    relabelled.loc[ids, "reason"] = list(new_reason)
+    return compare_to_reference(calibration_table(relabelled.reset_index()))
+
+
+def check_whole_scenes(stored, k: int) -> None:
+    """``--scenes`` projects exactly, so it needs every trial of each selected cell."""
+    per_cell = int(stored["trial"].max()) + 1
+    if k < per_cell:
+        raise SystemExit(
+            f"--scenes needs --k {per_cell} (every trial of the dataset's cells): the other "
+            "scenes keep their stored labels, and only a run of every trial of the selected "
+            "ones gives the regeneration's calibration exactly"
+        )
 
 
 def projection_interval(stored, chosen, new_success, new_reason):
@@ -152,8 +182,17 @@ def main() -> None:
     ap.add_argument("--dataset", type=Path, default=Path("data/dataset"))
     ap.add_argument("--out", type=Path, default=None, help="Parquet of old and new labels")
     ap.add_argument("--primitives", type=Path, default=None, help="a primitives file to run")
+    ap.add_argument(
+        "--scenes",
+        nargs="+",
+        default=None,
+        help="re-simulate only these scenes (for a change that touches no other; needs --k 10): "
+        "the calibration is then the regeneration's, exactly, with the other scenes as stored",
+    )
     args = ap.parse_args()
-    stored, chosen = shipped_trials(args.dataset, args.k, args.foods, args.actions)
+    stored, chosen = shipped_trials(args.dataset, args.k, args.foods, args.actions, args.scenes)
+    if args.scenes:
+        check_whole_scenes(stored, args.k)
     if args.primitives is not None:
         # Loads every selected action from the file first: fails early, naming what is missing.
         for line in unpaired_rolls(sorted(set(chosen.action)), args.primitives):
@@ -190,6 +229,16 @@ def main() -> None:
     changed = int((chosen.success != chosen.new_success).sum())
     print(cells[cells.delta != 0].to_string() if changed else "no label changed")
     print(f"changed labels: {changed} of {len(chosen)}\n")
+    if args.scenes:
+        from learning.scene_effects import scene_effects_of
+
+        exact = exact_calibration(stored, chosen, chosen.new_success, chosen.new_reason)
+        print(f"the regeneration's calibration (scenes {', '.join(args.scenes)} re-simulated, "
+              "every other trial as stored):")  # fmt: skip
+        print("\n".join(exact.summary_lines()))
+        for effect in scene_effects_of(exact.cells):
+            print("  " + effect.line())
+        return
     print("projected (pooled cells only; per-scene cells are the stored ones):")
     projected = projected_calibration(stored, chosen, chosen.new_success, chosen.new_reason)
     print("\n".join(projected.summary_lines()))

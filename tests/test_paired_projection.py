@@ -187,3 +187,36 @@ def test_the_bench_projection_of_unchanged_shipped_labels_is_the_shipped_fit():
     assert projected.pooled.spearman == pytest.approx(shipped)
     assert interval.stored_spearman == pytest.approx(shipped)
     assert interval.spearman_low == pytest.approx(shipped) == interval.spearman_high
+
+
+def test_the_exact_calibration_of_relabelled_scene_trials():
+    """With ``--scenes`` the bench relabels only the re-simulated trials: their own labels give
+    the shipped fit, and a scene's cell moved in full moves that cell and its pooled rate
+    only."""
+    from learning.calibration import compare_to_reference
+    from learning.report import calibration_table
+
+    bench = _bench_module()
+    stored, chosen = bench.shipped_trials(
+        ROOT / "data" / "dataset", 10, ["apple"], ["VS-0"], ["wall"]
+    )
+    assert len(chosen) == 10 and set(chosen.scene) == {"wall"}
+    shipped = compare_to_reference(calibration_table(stored))
+    same = bench.exact_calibration(stored, chosen, chosen.success, chosen.reason)
+    assert same.pooled.spearman == pytest.approx(shipped.pooled.spearman)
+    moved = bench.exact_calibration(stored, chosen, [True] * 10, ["success"] * 10)
+    cells = moved.cells.set_index(["food", "scene", "action"])["sim_rate"]
+    before = shipped.cells.set_index(["food", "scene", "action"])["sim_rate"]
+    assert cells[("apple", "wall", "VS-0")] == 1.0
+    others = stored[(stored.food == "apple") & (stored.action == "VS-0") & (stored.scene != "wall")]
+    assert cells[("apple", "pooled", "VS-0")] == pytest.approx((others.success.sum() + 10) / 30)
+    changed = cells[cells != before].index.tolist()
+    assert sorted(changed) == [("apple", "pooled", "VS-0"), ("apple", "wall", "VS-0")]
+
+
+def test_scenes_need_every_trial_of_their_cells():
+    bench = _bench_module()
+    stored, _ = bench.shipped_trials(ROOT / "data" / "dataset", 10, ["apple"])
+    bench.check_whole_scenes(stored, 10)
+    with pytest.raises(SystemExit, match="--scenes needs --k 10"):
+        bench.check_whole_scenes(stored, 4)
