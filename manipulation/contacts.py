@@ -29,6 +29,19 @@ def _geometry_label(plant, inspector, geometry_id) -> str:
     return f"{model}::{name}"
 
 
+def geometry_id_pairs(results) -> list[tuple]:
+    """The (id, id) geometry pairs of every contact in a plant's ContactResults, point
+    contacts first: the cheap form of :func:`contact_pairs` for a per-step test."""
+    pairs = []
+    for i in range(results.num_point_pair_contacts()):
+        pair = results.point_pair_contact_info(i).point_pair()
+        pairs.append((pair.id_A, pair.id_B))
+    for i in range(results.num_hydroelastic_contacts()):
+        surface = results.hydroelastic_contact_info(i).contact_surface()
+        pairs.append((surface.id_M(), surface.id_N()))
+    return pairs
+
+
 def contact_pairs(plant, scene_graph, plant_context) -> list[ContactPair]:
     """All current contacts of the plant, as plain records."""
     results = plant.get_contact_results_output_port().Eval(plant_context)

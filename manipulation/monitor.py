@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from manipulation.contacts import geometry_id_pairs
+
 REASONS = (
     "success",
     "missed",
@@ -113,14 +115,7 @@ class AcquisitionMonitor:
         skewer = self._skewer
         if self.fork_blocked or skewer is None or skewer.any_touched():
             return
-        results = self._plant.get_contact_results_output_port().Eval(pc)
-        pairs = []
-        for i in range(results.num_point_pair_contacts()):
-            pair = results.point_pair_contact_info(i).point_pair()
-            pairs.append((pair.id_A, pair.id_B))
-        for i in range(results.num_hydroelastic_contacts()):
-            surface = results.hydroelastic_contact_info(i).contact_surface()
-            pairs.append((surface.id_M(), surface.id_N()))
+        pairs = geometry_id_pairs(self._plant.get_contact_results_output_port().Eval(pc))
         fork, support = self._fork_geometries, self._support_geometries
         self.fork_blocked = any(
             (a in fork and b in support) or (b in fork and a in support) for a, b in pairs

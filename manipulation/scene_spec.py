@@ -8,6 +8,7 @@ sampled food into the food's initial pose X_WO from an explicit generator.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,8 +114,6 @@ def scene_text_with(name: str, key: str, value: float) -> str:
     ``key`` (e.g. ``time_step``) set to ``value``: a scene copy for probes of the plant's
     settings (bench/bench_timestep.py, bench/bench_margin.py). ConfigError unless the file
     sets ``key`` exactly once."""
-    import re
-
     text = scene_path(name).read_text()
     pattern = re.compile(rf"^(\s*{re.escape(key)}:\s*)([0-9.eE+-]+)", re.MULTILINE)
     changed, n = pattern.subn(lambda m: f"{m.group(1)}{value!r}", text)
