@@ -36,7 +36,8 @@ The mechanics (the rules above) are Drake-free functions of plain tine state in
 :mod:`manipulation.tines`. :class:`SkewerModel` here is the thin driver that does what only
 Drake can: it declares the couplings, reads the contact results and the bodies' kinematics
 each step, hands them to :func:`~manipulation.tines.step_tine` (and, on a step in which a
-tine pierced, the whole row to :func:`~manipulation.tines.step_row`), and applies the
+tine pierced or a tapered tine's wedge widened, the whole row to
+:func:`~manipulation.tines.step_row`), and applies the
 actions they return (constraint parameters and status, collision filters, the separation
 query).
 """
@@ -168,7 +169,7 @@ class SkewerModel:
             tip_F = X_FG.translation() + axis_F * size[2] / 2
             geom = TineGeometry(
                 name, tip_F, axis_F, R_FG[:, 0], float(size[0]), float(size[1]), float(size[2]),
-                rod_directions(axis_F),
+                rod_directions(axis_F), config.tine_section_tip_m, config.tine_section_root_m,
             )  # fmt: skip
             ids = [
                 plant.AddDistanceConstraint(
@@ -264,6 +265,7 @@ class SkewerModel:
             kin = kinematics_of(self.fork_body, self.food_body, pc)
         check = round(t / self.time_step) % self.config.separation_check_steps == 0
         new_events: list[SkewerEvent] = []
+        reread_row = False
         for i, (geom, tine) in enumerate(zip(self.geometry, self.tines, strict=True)):
             events, actions = step_tine(
                 geom, tine, kin, contact[i], t, self.time_step, self.mechanics, self.config,
@@ -271,7 +273,8 @@ class SkewerModel:
             )  # fmt: skip
             self._apply(root_context, pc, i, actions)
             new_events.extend(events)
-        if any(e.kind == "puncture" for e in new_events):
+            reread_row = reread_row or actions.reread_row
+        if reread_row or any(e.kind == "puncture" for e in new_events):
             events, row_actions = step_row(
                 self.geometry, self.tines, kin, t, self.mechanics, self.config
             )

@@ -53,6 +53,13 @@ class SkewerConfig:
     tines wedge the plane through them all; it must fail at every level down the tines, so
     its ligament is the longest of split_levels levels split_level_step_m apart, from
     tip_engagement_m below the entries down to the piece's bottom.
+    tine_section_tip_m / tine_section_root_m: (width, thickness) of a tapered tine's
+    cross-section at its tip and at its root (a linear taper over the tine's length); None
+    (both): the collision box's constant section. Where a tapered tine is read, each rule takes
+    the section where its tissue meets the tine (:meth:`TineGeometry.section_at`): the hold and
+    the kerf's bearing at the middle of the tissue they integrate over (both are linear in the
+    section), the splits at their ligament's level, and the splits are read again each
+    split_reread_step_m the tine goes deeper, as its wedge widens at that level.
     """
 
     tip_area_m2: float = 1.5e-6
@@ -68,13 +75,37 @@ class SkewerConfig:
     split_directions: int = 16
     split_levels: int = 16
     split_level_step_m: float = 0.002
+    tine_section_tip_m: tuple[float, float] | None = None
+    tine_section_root_m: tuple[float, float] | None = None
+    split_reread_step_m: float = 0.0005
+
+    def __post_init__(self) -> None:
+        tip, root = self.tine_section_tip_m, self.tine_section_root_m
+        if (tip is None) != (root is None):
+            raise ValueError(
+                "SkewerConfig: tine_section_tip_m and tine_section_root_m are given together "
+                f"or not at all (got tip {tip}, root {root})"
+            )
+        for name, section in (("tine_section_tip_m", tip), ("tine_section_root_m", root)):
+            if section is not None and (len(section) != 2 or min(section) <= 0.0):
+                raise ValueError(
+                    f"SkewerConfig.{name}: a (width, thickness) pair of positive lengths in m, "
+                    f"got {section}"
+                )
+        if self.split_reread_step_m <= 0.0:
+            raise ValueError(
+                f"SkewerConfig.split_reread_step_m: a positive length in m, got "
+                f"{self.split_reread_step_m}"
+            )
 
 
 @dataclass(frozen=True)
 class TineGeometry:
     """One tine of the fork, fixed in the fork body frame F: its tip, its unit axis (base to
-    tip), its width direction, its cross-section and length, and the directions of its five
-    coupling rods ((direction in F, on the upper point?), :func:`rod_directions`)."""
+    tip), its width direction, its collision box's cross-section and length, the directions of
+    its five coupling rods ((direction in F, on the upper point?), :func:`rod_directions`)
+    and, for a tapered tine, its (width, thickness) at the tip and at the root (None: the
+    box's section all along)."""
 
     name: str
     tip_F: np.ndarray
@@ -84,10 +115,32 @@ class TineGeometry:
     thickness_m: float
     length_m: float
     rods: tuple = ()
+    section_tip_m: tuple[float, float] | None = None
+    section_root_m: tuple[float, float] | None = None
 
     @property
     def perimeter_m(self) -> float:
+        """The collision box's perimeter (a constant-section tine's, everywhere)."""
         return 2.0 * (self.width_m + self.thickness_m)
+
+    @property
+    def tapered(self) -> bool:
+        return self.section_tip_m is not None
+
+    def section_at(self, level_m: float) -> tuple[float, float]:
+        """(width, thickness) of the cross-section ``level_m`` up the tine from its tip:
+        linear from the tip's to the root's over the tine's length (clamped to both ends),
+        or the box's for a constant-section tine."""
+        if self.section_tip_m is None:
+            return self.width_m, self.thickness_m
+        f = min(max(level_m / self.length_m, 0.0), 1.0)
+        (w0, t0), (w1, t1) = self.section_tip_m, self.section_root_m
+        return w0 + f * (w1 - w0), t0 + f * (t1 - t0)
+
+    def perimeter_at(self, level_m: float) -> float:
+        """Perimeter of the cross-section ``level_m`` up the tine from its tip."""
+        width, thickness = self.section_at(level_m)
+        return 2.0 * (width + thickness)
 
 
 @dataclass
@@ -110,6 +163,7 @@ class TineState:
     touched: bool = False
     slot_moved: bool = False  # Q moved since the last inside-the-food check
     split: bool = False  # it split the tissue beside it at entry (it sits in the crack)
+    split_read_level_m: float = 0.0  # the tine level its splits were last read at
 
 
 @dataclass(frozen=True)
@@ -132,11 +186,14 @@ class Actions:
     couple: True switches the tine's coupling on, False off, None leaves it.
     write_rods: the coupling points moved: rewrite the rods' parameters.
     filter_contact: True filters the tine's contact with the food, False restores it.
+    reread_row: a tapered tine widened its wedge at the splits' level: read the row's split
+    again (:func:`step_row`).
     """
 
     couple: bool | None = None
     write_rods: bool = False
     filter_contact: bool | None = None
+    reread_row: bool = False
 
 
 @dataclass(frozen=True)
@@ -270,6 +327,26 @@ def bearing_depth(mech: FoodMechanics, config: SkewerConfig, depth: float) -> fl
     return max(depth, config.tip_engagement_m)
 
 
+def bearing_level_m(mech: FoodMechanics, config: SkewerConfig, depth: float) -> float:
+    """Tine level (up from its tip) at the middle of the tissue that bears on it: half the
+    bearing length in a bulky piece (tissue from the tip up), the lamina's middle in a leaf
+    (it lies where the tine entered it, ``depth`` up from the tip)."""
+    if mech.lamina_m is not None:
+        return max(depth - 0.5 * mech.lamina_m, 0.0)
+    return 0.5 * bearing_depth(mech, config, depth)
+
+
+def grip_level_m(mech: FoodMechanics, depth: float) -> float:
+    """Tine level at the middle of the tissue that grips it (:func:`tissue_depth` of it,
+    from the entry down)."""
+    return max(depth - 0.5 * tissue_depth(mech, depth), 0.0)
+
+
+def split_level_m(tine: TineState, config: SkewerConfig) -> float:
+    """Tine level at the splits' ligament, ``tip_engagement_m`` below the entry point."""
+    return max(tine.depth_m - config.tip_engagement_m, 0.0)
+
+
 # -- the coupling's force ----------------------------------------------------------------
 
 
@@ -340,6 +417,7 @@ def step_tine(
             elif pierces:
                 _puncture(geom, tine, kin, kin.to_food(tip_W), t, config, actions)
                 events.append(_event(t, geom, tine, "puncture", magnitude))
+                tine.split_read_level_m = split_level_m(tine, config)
                 if splits_edge(geom, tine, kin, mech, config):
                     tine.split = True
                     events.append(_release(geom, tine, t, "tore_off", contact_W, actions, "split"))
@@ -351,11 +429,32 @@ def step_tine(
         event = hold(geom, tine, kin, axis_W, tip_W, t, dt, mech, config, actions)
         if event is not None:
             events.append(event)
+        elif geom.tapered:
+            event = reread_splits(geom, tine, kin, t, mech, config, actions)
+            if event is not None:
+                events.append(event)
     elif tine.filtered and check_separation and separated():
         actions.filter_contact = False
         tine.filtered = False
         tine.state, tine.entry_O, tine.split = FREE, None, False
     return events, actions
+
+
+def reread_splits(geom, tine: TineState, kin: Kinematics, t, mech, config, actions):
+    """A tapered tine that went ``split_reread_step_m`` deeper since its splits were last
+    read wedges wider at their level: read its edge split again (a split releases it, event
+    ``split``, reason ``tore_off``, as at entry), and if it holds, ask for the row's
+    (``actions.reread_row``)."""
+    level = split_level_m(tine, config)
+    if level < tine.split_read_level_m + config.split_reread_step_m:
+        return None
+    tine.split_read_level_m = level
+    if splits_edge(geom, tine, kin, mech, config):
+        tine.split = True
+        force = coupling_force(geom, tine, kin, config)
+        return _release(geom, tine, t, "tore_off", force, actions, "split")
+    actions.reread_row = True
+    return None
 
 
 def needs_kinematics(tine: TineState, contact_W: np.ndarray, config: SkewerConfig) -> bool:
@@ -434,9 +533,8 @@ def hold(geom, tine: TineState, kin: Kinematics, axis_W, tip_W, t, dt, mech, con
     upper_next = k * (s2 + v2 * dt) + c * v2
     changed = False
     axial = float(np.dot(tip_next, axis_W))
-    holding = (
-        mech.shear_strength_pa * gripping_perimeter_m(geom, tine, kin) * tissue_depth(mech, depth)
-    )
+    grip = gripping_perimeter_m(geom, tine, kin, grip_level_m(mech, depth))
+    holding = mech.shear_strength_pa * grip * tissue_depth(mech, depth)
     if abs(axial) > holding:  # slide A along the tine by the excess stretch
         excess = axial - math.copysign(holding, axial)
         tine.A_F = tine.A_F - excess / k * geom.axis_F
@@ -454,22 +552,23 @@ def hold(geom, tine: TineState, kin: Kinematics, axis_W, tip_W, t, dt, mech, con
     return None
 
 
-def gripping_perimeter_m(geom, tine: TineState, kin: Kinematics) -> float:
-    """The part of the tine's perimeter the tissue presses on, which the holding friction
-    needs: all of it in the hole it pierced. In a slot it has cut across the tissue
-    (:func:`kerf_shift`) the face behind it is open, and once it has moved back from the
-    slot's front, the face ahead too: only the slot's walls grip it."""
+def gripping_perimeter_m(geom, tine: TineState, kin: Kinematics, level_m: float) -> float:
+    """The part of the tine's perimeter the tissue presses on at tine level ``level_m``,
+    which the holding friction needs: all of it in the hole it pierced. In a slot it has cut
+    across the tissue (:func:`kerf_shift`) the face behind it is open, and once it has moved
+    back from the slot's front, the face ahead too: only the slot's walls grip it."""
+    perimeter = geom.perimeter_at(level_m)
     start, front = tine.kerf_O
     slot = front - start
     if norm(slot) <= NO_SLOT_M:
-        return geom.perimeter_m
+        return perimeter
     a, e_w, e_h = section_frame(geom, kin.R_WO.T @ kin.R_WF)
     u = slot - np.dot(slot, a) * a
     if norm(u) <= NO_SLOT_M:
-        return geom.perimeter_m
-    _, face = section_extents(geom, u / norm(u), e_w, e_h)
+        return perimeter
+    _, face = section_extents(geom, u / norm(u), e_w, e_h, level_m)
     at_front = norm(tine.Q_O - front) <= AT_FRONT_M
-    return geom.perimeter_m - face * (1.0 if at_front else 2.0)
+    return perimeter - face * (1.0 if at_front else 2.0)
 
 
 def kerf_shift(geom, tine: TineState, lateral_O: np.ndarray, depth: float, mech, config):
@@ -495,7 +594,8 @@ def kerf_shift(geom, tine: TineState, lateral_O: np.ndarray, depth: float, mech,
         shift = (min(max(s + along, 0.0), length) - s) * e
     residual = lateral_O - 2 * k * shift
     size = norm(residual)
-    bearing = mech.tear_strength_pa * geom.width_m * bearing_depth(mech, config, depth)
+    width, _ = geom.section_at(bearing_level_m(mech, config, depth))
+    bearing = mech.tear_strength_pa * width * bearing_depth(mech, config, depth)
     if size > bearing:  # the tissue beside the tine fails: the slot grows
         free = q + shift
         shift = shift + (size - bearing) / (2 * k) * residual / size
@@ -525,11 +625,12 @@ def section_frame(geom: TineGeometry, R_OF: np.ndarray):
     return a, e_w, np.cross(a, e_w)
 
 
-def section_extents(geom: TineGeometry, u, e_w, e_h) -> tuple[float, float]:
-    """The width x thickness cross-section seen along a direction u across the tine: its
-    extent along u and its width seen from u."""
+def section_extents(geom: TineGeometry, u, e_w, e_h, level_m: float) -> tuple[float, float]:
+    """The width x thickness cross-section at tine level ``level_m`` seen along a direction
+    u across the tine: its extent along u and its width seen from u."""
+    width, thickness = geom.section_at(level_m)
     cw, ch = abs(float(np.dot(u, e_w))), abs(float(np.dot(u, e_h)))
-    return cw * geom.width_m + ch * geom.thickness_m, ch * geom.width_m + cw * geom.thickness_m
+    return cw * width + ch * thickness, ch * width + cw * thickness
 
 
 def ligament_m(geom, tine: TineState, kin: Kinematics, mech, config) -> tuple[float, float]:
@@ -542,13 +643,14 @@ def ligament_m(geom, tine: TineState, kin: Kinematics, mech, config) -> tuple[fl
     hull = mech.hull
     a, e_w, e_h = section_frame(geom, kin.R_WO.T @ kin.R_WF)
     p = tine.entry_O + config.tip_engagement_m * a
+    level = split_level_m(tine, config)
     worst = (math.inf, 0.0, math.inf)
     inside = hull[:, :3] @ p + hull[:, 3]  # <= 0 inside
     for k in range(config.split_directions):
         phi = 2 * math.pi * k / config.split_directions
         u = kin.R_WO.T @ np.array([math.cos(phi), math.sin(phi), 0.0])
         reach = ray_reach(inside, hull[:, :3] @ u)
-        along, across = section_extents(geom, u, e_w, e_h)
+        along, across = section_extents(geom, u, e_w, e_h, level)
         ligament = reach - 0.5 * along
         ratio = ligament / across
         if ratio < worst[2]:
@@ -590,7 +692,7 @@ def row_ligament_m(geoms, tines, kin: Kinematics, mech, config) -> tuple[float, 
     for geom, tine in zip(geoms, tines, strict=True):
         a, e_w, e_h = section_frame(geom, R_OF)
         points.append(tine.entry_O + config.tip_engagement_m * a)
-        extent, width = section_extents(geom, u, e_w, e_h)
+        extent, width = section_extents(geom, u, e_w, e_h, split_level_m(tine, config))
         along.append(extent)  # its extent on the line
         across.append(width)  # its width seen from u
     p0 = np.mean(points, axis=0)

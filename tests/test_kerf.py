@@ -124,7 +124,7 @@ def _grip(slot, at_front: bool) -> float:
     front = np.array(slot, dtype=float)
     tine = _tine(q=front if at_front else front / 2, start=(0.0, 0.0, 0.0))
     tine.kerf_O = (np.zeros(3), front)
-    return gripping_perimeter_m(GEOMETRY, tine, _kinematics())
+    return gripping_perimeter_m(GEOMETRY, tine, _kinematics(), 0.005)
 
 
 @pytest.mark.parametrize("at_front", [True, False])
