@@ -692,7 +692,7 @@ def row_ligament_m(geoms, tines, kin: Kinematics, mech, config) -> tuple[float, 
     for geom, tine in zip(geoms, tines, strict=True):
         a, e_w, e_h = section_frame(geom, R_OF)
         points.append(tine.entry_O + config.tip_engagement_m * a)
-        extent, width = section_extents(geom, u, e_w, e_h, split_level_m(tine, config))
+        extent, width = section_extents(geom, u, e_w, e_h, row_level_m(geom, tine, kin, config))
         along.append(extent)  # its extent on the line
         across.append(width)  # its width seen from u
     p0 = np.mean(points, axis=0)
@@ -722,6 +722,18 @@ def row_ligament_m(geoms, tines, kin: Kinematics, mech, config) -> tuple[float, 
     if best == -math.inf:
         return math.inf, 0.0
     return best, float(sum(along))
+
+
+def row_level_m(geom: TineGeometry, tine: TineState, kin: Kinematics, config) -> float:
+    """Tine level at the row's line, ``tip_engagement_m`` below the tine's entry, at the
+    fork's pose now: a tine that split its edge sits in the crack and goes deeper with the
+    fork, wedging it wider (for a tine inside, its :func:`split_level_m`)."""
+    if not geom.tapered:
+        return 0.0  # one section all along
+    axis_W = kin.R_WF @ geom.axis_F
+    tip_W = kin.fork_point(geom.tip_F)
+    depth = float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
+    return max(depth - config.tip_engagement_m, 0.0)
 
 
 def splits_row(geoms, tines, kin: Kinematics, mech, config) -> bool:

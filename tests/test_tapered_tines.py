@@ -239,3 +239,16 @@ def test_the_row_reads_each_tines_wedge_at_its_level():
     _, wedge_deep = row_ligament_m(geoms, [inside(0.015, x) for x in xs], kin(0.015), mech, CONFIG)
     assert wedge_entry == pytest.approx(4 * TIP[0])
     assert wedge_deep == pytest.approx(4 * GEOMETRY.section_at(0.013)[0])
+
+
+def test_a_tine_that_split_its_edge_still_widens_the_row_as_the_fork_goes_deeper():
+    """The outer tines split their edges at entry and sit in the crack: 15 mm deeper they
+    wedge the row with the section 13 mm up, as the two still inside do."""
+    xs = (-0.00825, -0.00275, 0.00275, 0.00825)
+    geoms = [tine_geometry(x) for x in xs]
+    mech = box(x_m=0.03, z_m=0.03)
+    tines = [inside(0.0, x) for x in xs]  # entered at the top face
+    for i in (0, 3):
+        tines[i].state, tines[i].split = RELEASED, True  # released at entry, depth not kept
+    _, wedge = row_ligament_m(geoms, tines, kin(0.015), mech, CONFIG)
+    assert wedge == pytest.approx(4 * GEOMETRY.section_at(0.013)[0])
