@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from manipulation.backing import Backing, punch_radius_m
+from manipulation.errors import ConfigError
 
 FREE, INSIDE, RELEASED = "free", "inside", "released"
 
@@ -82,21 +83,16 @@ class SkewerConfig:
     def __post_init__(self) -> None:
         tip, root = self.tine_section_tip_m, self.tine_section_root_m
         if (tip is None) != (root is None):
-            raise ValueError(
-                "SkewerConfig: tine_section_tip_m and tine_section_root_m are given together "
-                f"or not at all (got tip {tip}, root {root})"
+            raise ConfigError(
+                "skewer.tine_section_tip_m / tine_section_root_m",
+                (tip, root),
+                "both (width, thickness) pairs, or both None",
             )
         for name, section in (("tine_section_tip_m", tip), ("tine_section_root_m", root)):
             if section is not None and (len(section) != 2 or min(section) <= 0.0):
-                raise ValueError(
-                    f"SkewerConfig.{name}: a (width, thickness) pair of positive lengths in m, "
-                    f"got {section}"
-                )
-        if self.split_reread_step_m <= 0.0:
-            raise ValueError(
-                f"SkewerConfig.split_reread_step_m: a positive length in m, got "
-                f"{self.split_reread_step_m}"
-            )
+                raise ConfigError(f"skewer.{name}", section, "a (width, thickness) pair > 0 in m")
+        if not self.split_reread_step_m > 0.0:
+            raise ConfigError("skewer.split_reread_step_m", self.split_reread_step_m, "> 0 (m)")
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from manipulation.errors import ConfigError
 from manipulation.tines import (
     INSIDE,
     RELEASED,
@@ -103,14 +104,14 @@ def test_a_constant_section_tine_has_its_box_section_at_every_level(level_m):
 @pytest.mark.parametrize(
     "kwargs, field",
     [
-        ({"tine_section_tip_m": TIP}, "tine_section_tip_m and tine_section_root_m"),
+        ({"tine_section_tip_m": TIP}, "tine_section_tip_m / tine_section_root_m"),
         ({"tine_section_tip_m": TIP, "tine_section_root_m": (0.003, 0.0)}, "root_m"),
         ({"tine_section_tip_m": (0.001,), "tine_section_root_m": ROOT}, "tip_m"),
         ({"split_reread_step_m": 0.0}, "split_reread_step_m"),
     ],
 )
 def test_a_bad_taper_is_refused_naming_the_field(kwargs, field):
-    with pytest.raises(ValueError, match=field):
+    with pytest.raises(ConfigError, match=field):
         SkewerConfig(**kwargs)
 
 
@@ -177,10 +178,8 @@ def _press_in(tine_x: float, face_x: float, depths_mm) -> tuple[TineState, list,
     tine, kinds = TineState(), []
 
     def step(depth_m, force):
-        z = np.zeros(3)
-        k = Kinematics(np.eye(3), np.array([0.0, 0.0, -depth_m]), z, z, np.eye(3), z, z, z)
         events, actions = step_tine(
-            geom, tine, k, np.array(force), 0.1, DT, mech, CONFIG, False, lambda: False
+            geom, tine, kin(depth_m), np.array(force), 0.1, DT, mech, CONFIG, False, lambda: False
         )
         kinds.extend(e.kind for e in events)
         return actions
@@ -221,10 +220,8 @@ def test_a_tapered_tine_far_from_a_face_asks_for_the_row_each_step_it_widens_and
 def test_a_constant_section_tine_never_rereads_its_splits():
     geom = tine_geometry(tapered=False)
     tine = inside(0.01)
-    z = np.zeros(3)
-    k = Kinematics(np.eye(3), np.array([0.0, 0.0, -0.01]), z, z, np.eye(3), z, z, z)
     _, actions = step_tine(
-        geom, tine, k, np.zeros(3), 0.1, DT, box(), SkewerConfig(), False, lambda: False
+        geom, tine, kin(0.01), np.zeros(3), 0.1, DT, box(), SkewerConfig(), False, lambda: False
     )
     assert not actions.reread_row and tine.split_read_level_m == 0.0
 
