@@ -338,6 +338,11 @@ def grip_level_m(mech: FoodMechanics, depth: float) -> float:
     return max(depth - 0.5 * tissue_depth(mech, depth), 0.0)
 
 
+def depth_past_entry_m(tip_W, axis_W, tine: TineState, kin: Kinematics) -> float:
+    """How far the tip (``tip_W``) is past the tine's entry point, along its axis."""
+    return float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
+
+
 def split_level_m(tine: TineState, config: SkewerConfig) -> float:
     """Tine level at the splits' ligament, ``tip_engagement_m`` below the entry point."""
     return max(tine.depth_m - config.tip_engagement_m, 0.0)
@@ -406,7 +411,7 @@ def step_tine(
             tine.touched = True
             if tine.entry_O is None:
                 tine.entry_O = kin.to_food(tip_W)
-            tine.depth_m = float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
+            tine.depth_m = depth_past_entry_m(tip_W, axis_W, tine, kin)
             pierces = float(np.dot(contact_W, axis_W)) >= mech.puncture_force_n
             if pierces and not perforates(mech, config, tip_W):
                 events.append(_pin(geom, tine, t, magnitude, actions))
@@ -513,7 +518,7 @@ def hold(geom, tine: TineState, kin: Kinematics, axis_W, tip_W, t, dt, mech, con
     (slipped_off) or when the slot reaches the food's surface (tore_off).
     """
     k, c = config.rod_stiffness_n_m, config.rod_damping_n_s_m
-    tine.depth_m = float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
+    tine.depth_m = depth_past_entry_m(tip_W, axis_W, tine, kin)
     depth = min(max(tine.depth_m, 0.0), geom.length_m)
     terms = spring_terms(geom, tine, kin, config)
     (s1, v1), (s2, v2) = terms
@@ -726,9 +731,7 @@ def row_level_m(geom: TineGeometry, tine: TineState, kin: Kinematics, config) ->
     fork, wedging it wider (for a tine inside, its :func:`split_level_m`)."""
     if not geom.tapered:
         return 0.0  # one section all along
-    axis_W = kin.R_WF @ geom.axis_F
-    tip_W = kin.fork_point(geom.tip_F)
-    depth = float(np.dot(tip_W - kin.food_point(tine.entry_O), axis_W))
+    depth = depth_past_entry_m(kin.fork_point(geom.tip_F), kin.R_WF @ geom.axis_F, tine, kin)
     return max(depth - config.tip_engagement_m, 0.0)
 
 
