@@ -13,7 +13,8 @@ from the stored fit at all. 360 trials (10 calibration foods x 6
 actions x 3 scenes x 2) take ~3.5 min on 2 cores.
 
 Run: ``.venv/bin/python bench/resimulate_shipped.py [--foods apple banana] [--actions TV-0]
-[--k 2] [--workers 2] [--dataset DIR] [--primitives FILE] [--scenes wall] [--out changed.parquet]``.
+[--k 2] [--workers 2] [--dataset DIR] [--primitives FILE] [--skewer FILE] [--scenes wall]
+[--out changed.parquet]``.
 ``--scenes``: for a change that touches only those scenes (the wall's placement, the rim's
 shape), every trial of them is re-simulated (``--k 10``) and the rest keep their stored
 labels; the calibration printed is then the regeneration's exactly, with its scene effects,
@@ -24,6 +25,9 @@ action's geometry the same way; the file must define every selected action. A fi
 changes an action's roll is warned about: the foods without a major axis then run at another
 fork yaw, and their labels are redrawn rather than paired. Ctrl-C (or a worker that dies)
 keeps the trials re-simulated so far in ``--out``, with one line saying how many.
+``--skewer``: run the skewer model with the settings of FILE (manipulation/skewer_file.py:
+e.g. the edge split read at every level, or the converged entry point), the readings the
+team has not chosen between, without patching the code.
 """
 
 from __future__ import annotations
@@ -148,8 +152,8 @@ def shipped_trials(dataset: Path, k: int, foods, actions=None, scenes=None):
 def _label(job: tuple) -> tuple[str, bool, str]:
     from manipulation.execute import run_trial
 
-    trial_id, scene, food, action, seed, primitive_file = job
-    record = run_trial(scene, food, action, int(seed), primitive_file=primitive_file)
+    trial_id, scene, food, action, seed, primitive_file, skewer = job
+    record = run_trial(scene, food, action, int(seed), primitive_file=primitive_file, skewer=skewer)
     return trial_id, bool(record.success), record.reason
 
 
@@ -183,6 +187,12 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None, help="Parquet of old and new labels")
     ap.add_argument("--primitives", type=Path, default=None, help="a primitives file to run")
     ap.add_argument(
+        "--skewer",
+        type=Path,
+        default=None,
+        help="a skewer settings file to run (manipulation/skewer_file.py)",
+    )
+    ap.add_argument(
         "--scenes",
         nargs="+",
         default=None,
@@ -198,8 +208,15 @@ def main() -> None:
         for line in unpaired_rolls(sorted(set(chosen.action)), args.primitives):
             print(line, file=sys.stderr)
     primitive_file = str(args.primitives) if args.primitives is not None else None
+    skewer = None
+    if args.skewer is not None:
+        from manipulation.skewer_file import load_skewer_config, skewer_changes
+
+        skewer = load_skewer_config(args.skewer)  # fails early, naming what is wrong
+        print(f"skewer settings changed: {skewer_changes(skewer)}", file=sys.stderr)
     jobs = [
-        (r.trial_id, r.scene, r.food, r.action, r.seed, primitive_file) for r in chosen.itertuples()
+        (r.trial_id, r.scene, r.food, r.action, r.seed, primitive_file, skewer)
+        for r in chosen.itertuples()
     ]
     tic = time.perf_counter()
     # The project's own trial pool: the workers are started as the dataset's are.

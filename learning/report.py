@@ -413,6 +413,9 @@ def _header(report: Report) -> str:
         extra.append(f"master seed {m['master_seed']}")
     if "code_version" in m:
         extra.append(f"code {m['code_version']}")
+    if m.get("skewer"):  # the skewer settings it changed from the shipped model's
+        changed = ", ".join(f"{k} {v}" for k, v in sorted(m["skewer"].items()))
+        extra.append(f"skewer settings changed: {changed}")
     tail = f"; {', '.join(extra)}" if extra else ""
     return (
         f"dataset {report.source}: {report.n_trials} trials ({report.n_success} successes), "

@@ -27,6 +27,7 @@ from manipulation.monitor import REASONS, AcquisitionMonitor, SuccessCriteria
 from manipulation.planning import plan_or_failure
 from manipulation.primitives import Primitive, get_primitive
 from manipulation.station import CameraConfig, StationOptions
+from manipulation.tines import SkewerConfig
 from manipulation.trial_setup import (
     check_seed,
     observe,
@@ -179,6 +180,7 @@ def run_trial(
     food_instance=None,
     X_WO_est=None,
     camera=None,
+    skewer: SkewerConfig | None = None,
 ) -> TrialRecord:
     """Plan and simulate one acquisition; never raises for physics or planning outcomes.
 
@@ -193,6 +195,9 @@ def run_trial(
     ``camera`` runs the trial on the kept station with that wrist camera (the one
     :func:`render_observation` used; the camera does not change the physics), so a loop
     that looks first and acts second loads each piece into one station, not two.
+    ``skewer`` runs the skewer model with other settings or readings (default the shipped
+    :class:`~manipulation.tines.SkewerConfig`; a file of them:
+    :func:`manipulation.skewer_file.load_skewer_config`).
     """
     record, _ = _run(
         scene,
@@ -207,6 +212,7 @@ def run_trial(
         food_instance=food_instance,
         X_WO_est=X_WO_est,
         camera=camera,
+        skewer=skewer,
     )
     return record
 
@@ -221,7 +227,9 @@ class ObservedTrial:
     depth: np.ndarray
 
 
-def run_observed_trial(scene: str, food: str, action: str, seed: int, camera=None) -> ObservedTrial:
+def run_observed_trial(
+    scene: str, food: str, action: str, seed: int, camera=None, skewer: SkewerConfig | None = None
+) -> ObservedTrial:
     """``run_trial`` that also renders the observation the dataset stores.
 
     The observation pose is the pre-grasp pose above the food (fork down, tip
@@ -231,7 +239,7 @@ def run_observed_trial(scene: str, food: str, action: str, seed: int, camera=Non
     ``run_trial``'s for the same arguments.
     """
     camera = camera or CameraConfig()
-    record, observation = _run(scene, food, action, seed, camera=camera, render=True)
+    record, observation = _run(scene, food, action, seed, camera=camera, render=True, skewer=skewer)
     return ObservedTrial(record, *observation)
 
 
@@ -258,6 +266,7 @@ def _run(
     X_WO_est=None,
     camera=None,
     render: bool = False,
+    skewer: SkewerConfig | None = None,
 ):
     seed = check_seed(seed)
     # A Primitive object runs as given (a motion engineer's variant); a name is looked up
@@ -267,7 +276,8 @@ def _run(
     t_start = time.perf_counter()
     setup = setup_trial(scene, food, seed, piece=food_instance)
     decorate = recorder.decorate if recorder is not None else None
-    station = station_for(setup, StationOptions(camera=camera), decorate=decorate)
+    options = StationOptions(camera=camera, skewer=SkewerConfig() if skewer is None else skewer)
+    station = station_for(setup, options, decorate=decorate)
     observation = observe(station) if render else None
     t_built = time.perf_counter()
     if X_WO_est is None:

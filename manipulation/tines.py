@@ -24,6 +24,8 @@ from manipulation.backing import Backing, punch_radius_m
 from manipulation.errors import ConfigError
 
 FREE, INSIDE, RELEASED = "free", "inside", "released"
+EDGE_SPLIT_LEVELS = ("entry", "every")  # SkewerConfig.edge_split_levels
+ENTRY_POINTS = ("first_contact", "hull")  # SkewerConfig.entry_point
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,17 @@ class SkewerConfig:
     the kerf's bearing at the middle of the tissue they integrate over (both are linear in the
     section), the splits at their ligament's level, and the splits are read again each
     split_reread_step_m the tine goes deeper, as its wedge widens at that level.
+    edge_split_levels: where the edge split reads its ligament. "entry" (shipped): at one
+    level, tip_engagement_m below the entry point. "every": at every level down the tine to
+    the piece's bottom, as the row's split does; the tine splits free only if the ligament
+    is too thin at all of them (a crack from one level arrests where the piece widens).
+    entry_point: where a touching tine's entry point is taken. "first_contact" (shipped):
+    where its tip is on the step its contact first registers, up to a step's travel inside
+    the surface (so the labels depend on the time step). "hull": where the tine's axis
+    enters the food's convex hull, whatever step registered the touch, and the tine pierces
+    only once its tip is past that point (the converged entry).
+    These two are readings the team has not chosen between (docs/calibration_notes.md,
+    "Where it stands"): the alternatives are the more faithful, the defaults the better fit.
     """
 
     tip_area_m2: float = 1.5e-6
@@ -79,8 +92,16 @@ class SkewerConfig:
     tine_section_tip_m: tuple[float, float] | None = None
     tine_section_root_m: tuple[float, float] | None = None
     split_reread_step_m: float = 0.0005
+    edge_split_levels: str = "entry"
+    entry_point: str = "first_contact"
 
     def __post_init__(self) -> None:
+        for name, valid in (
+            ("edge_split_levels", EDGE_SPLIT_LEVELS),
+            ("entry_point", ENTRY_POINTS),
+        ):
+            if getattr(self, name) not in valid:
+                raise ConfigError(f"skewer.{name}", getattr(self, name), valid)
         tip, root = self.tine_section_tip_m, self.tine_section_root_m
         if (tip is None) != (root is None):
             raise ConfigError(
@@ -410,9 +431,11 @@ def step_tine(
             tip_W = kin.fork_point(geom.tip_F)
             tine.touched = True
             if tine.entry_O is None:
-                tine.entry_O = kin.to_food(tip_W)
+                tine.entry_O = entry_point_O(mech, kin, tip_W, axis_W, config)
             tine.depth_m = depth_past_entry_m(tip_W, axis_W, tine, kin)
             pierces = float(np.dot(contact_W, axis_W)) >= mech.puncture_force_n
+            if config.entry_point == "hull":
+                pierces = pierces and tine.depth_m > 0.0  # its tip is through the surface
             if pierces and not perforates(mech, config, tip_W):
                 events.append(_pin(geom, tine, t, magnitude, actions))
             elif pierces:
@@ -439,6 +462,36 @@ def step_tine(
         tine.filtered = False
         tine.state, tine.entry_O, tine.split = FREE, None, False
     return events, actions
+
+
+def entry_point_O(mech: FoodMechanics, kin: Kinematics, tip_W, axis_W, config) -> np.ndarray:
+    """A touching tine's entry point (food frame): its tip now (``entry_point`` "first_contact")
+    or where its axis line enters the food's convex hull ("hull"; the tip itself if the line
+    misses the hull)."""
+    tip_O = kin.to_food(tip_W)
+    if config.entry_point == "first_contact":
+        return tip_O
+    return hull_entry_O(mech.hull, tip_O, kin.R_WO.T @ axis_W)
+
+
+def hull_entry_O(hull: np.ndarray, tip_O: np.ndarray, axis_O: np.ndarray) -> np.ndarray:
+    """Where the line through ``tip_O`` along the unit ``axis_O`` enters the convex hull
+    (facets [n, d], n . p + d <= 0 inside); ``tip_O`` if the line misses it."""
+    value = hull[:, :3] @ tip_O + hull[:, 3]
+    rate = hull[:, :3] @ axis_O
+    lo, hi = -math.inf, math.inf  # the line's parameter range inside every half-space
+    for v, r in zip(value, rate, strict=True):
+        if abs(r) < 1e-12:
+            if v > 1e-9:
+                return np.array(tip_O)  # parallel to a facet and outside it
+            continue
+        if r > 0:
+            hi = min(hi, -v / r)
+        else:
+            lo = max(lo, -v / r)
+    if lo > hi or lo == -math.inf:
+        return np.array(tip_O)
+    return tip_O + lo * axis_O
 
 
 def reread_splits(geom, tine: TineState, kin: Kinematics, t, mech, config, actions):
@@ -640,23 +693,44 @@ def ligament_m(geom, tine: TineState, kin: Kinematics, mech, config) -> tuple[fl
     below the entry point, and the tine's width seen from there. Only horizontal
     directions count: a crack towards a side face runs down the whole inserted length
     and frees the tine; one towards the top (an oblique tine near its entry) only chips
-    a flake off while the tine stays held below it."""
+    a flake off while the tine stays held below it. With ``edge_split_levels`` "every" the
+    same is read at levels split_level_step_m apart down to the piece's bottom and the
+    level whose ligament is thickest (relative to the wedge) is returned: a crack must
+    cross every one of them to free the tine."""
     hull = mech.hull
     a, e_w, e_h = section_frame(geom, kin.R_WO.T @ kin.R_WF)
-    p = tine.entry_O + config.tip_engagement_m * a
-    level = split_level_m(tine, config)
+    p0 = tine.entry_O + config.tip_engagement_m * a
+    level_m = split_level_m(tine, config)
+    levels = config.split_levels if config.edge_split_levels == "every" else 1
+    down = -float((kin.R_WO @ a)[2])  # vertical drop per metre along the tine
+    best = None
+    for level in range(levels):
+        along_m = level * config.split_level_step_m / max(down, 1e-6)
+        p = p0 + along_m * a
+        inside = hull[:, :3] @ p + hull[:, 3]  # <= 0 inside
+        if level > 0 and np.any(inside > 0.0):
+            break  # below the piece
+        worst = _thinnest_ligament(geom, kin, hull, inside, e_w, e_h, level_m - along_m, config)
+        if best is None or worst[2] > best[2]:
+            best = worst
+    return best[0], best[1]
+
+
+def _thinnest_ligament(geom, kin, hull, inside, e_w, e_h, level_m, config):
+    """(ligament, wedge width, their ratio) in the horizontal direction where it is least,
+    from a point whose plane values are ``inside``, for the section at tine level
+    ``level_m``."""
     worst = (math.inf, 0.0, math.inf)
-    inside = hull[:, :3] @ p + hull[:, 3]  # <= 0 inside
     for k in range(config.split_directions):
         phi = 2 * math.pi * k / config.split_directions
         u = kin.R_WO.T @ np.array([math.cos(phi), math.sin(phi), 0.0])
         reach = ray_reach(inside, hull[:, :3] @ u)
-        along, across = section_extents(geom, u, e_w, e_h, level)
+        along, across = section_extents(geom, u, e_w, e_h, max(level_m, 0.0))
         ligament = reach - 0.5 * along
         ratio = ligament / across
         if ratio < worst[2]:
             worst = (ligament, across, ratio)
-    return worst[0], worst[1]
+    return worst
 
 
 def splits_edge(geom, tine: TineState, kin: Kinematics, mech, config) -> bool:

@@ -22,6 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--trials", type=int, default=10, help="trials per food, scene and action (default 10)"
     )
     options.add_seed(p)
+    options.add_skewer(p)
     options.add_workers(p, what="local processes")
     options.add_value(p, "--ray", "ADDRESS", "run as Ray tasks on an existing cluster (`auto`: "
                       "the one this machine is in)")  # fmt: skip
@@ -51,7 +52,10 @@ def run(args: argparse.Namespace) -> int:
                    MAX_TRIALS_UNFORCED, args.force)  # fmt: skip
     if args.ray is not None and args.workers is not None:
         raise ConfigError("--workers", args.workers, "not given with --ray (Ray schedules)")
-    result = generate_dataset(args.out, grid, args.workers, args.ray, progress=not args.quiet)
+    skewer = options.skewer_config(args)
+    result = generate_dataset(
+        args.out, grid, args.workers, args.ray, progress=not args.quiet, skewer=skewer
+    )
     from manipulation.dataset.store import load_dataset
 
     data = load_dataset(args.out)

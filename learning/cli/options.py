@@ -79,6 +79,26 @@ def add_trial(p, food: str | None = None, action: str | None = None) -> None:
                    help="a primitives YAML file (default: the six canonical ones)")  # fmt: skip
 
 
+def add_skewer(p) -> None:
+    """``--skewer FILE``: a skewer-model settings file (manipulation/skewer_file.py)."""
+    p.add_argument(
+        "--skewer",
+        default=None,
+        metavar="FILE",
+        help="a skewer settings YAML file: SkewerConfig fields to change, e.g. the edge "
+        "split's or the entry point's reading (default: the shipped model)",
+    )
+
+
+def skewer_config(args):
+    """The SkewerConfig ``--skewer`` names (None: the shipped model)."""
+    if getattr(args, "skewer", None) is None:
+        return None
+    from manipulation.skewer_file import load_skewer_config
+
+    return load_skewer_config(args.skewer)
+
+
 def add_value(p, flag: str, metavar: str, what: str) -> None:
     """An optional string value (an address, an output file or folder), default ``None``."""
     p.add_argument(flag, default=None, metavar=metavar, help=what)

@@ -14,6 +14,7 @@ from learning.cli import options
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     options.add_trial(p, food="carrot", action="VS-90")
+    options.add_skewer(p)
     options.add_flag(p, "--from-home", "simulate the approach from the ready pose too")
     options.add_value(p, "--replay", "FILE.html", "write a self-contained Meshcat replay")
     options.add_value(p, "--plot", "FILE.png", "plot tine force, food and tip height against time")
@@ -31,13 +32,14 @@ def run(args: argparse.Namespace) -> int:
     get_food(args.food)
     load_scene(args.scene)
     get_primitive(args.action, args.primitive)
+    skewer = options.skewer_config(args)
     for option, suffix in (("--replay", ".html"), ("--plot", ".png")):
         value = getattr(args, option[2:])
         if value is not None and not value.endswith(suffix):
             raise ConfigError(option, value, f"a file name ending in {suffix}")
     config = ExecutionConfig(from_home=args.from_home)
     log = TrialLog() if args.plot else None
-    kwargs = dict(config=config, primitive_file=args.primitive, log=log)
+    kwargs = dict(config=config, primitive_file=args.primitive, log=log, skewer=skewer)
     if args.replay:
         from manipulation.replay import record_trial_html
 

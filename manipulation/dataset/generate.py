@@ -28,6 +28,8 @@ from manipulation.dataset.store import (
 from manipulation.errors import BitesimError
 from manipulation.foods import catalogue_hash
 from manipulation.parallel import ray_map, trial_pool_map
+from manipulation.skewer_file import skewer_changes
+from manipulation.tines import SkewerConfig
 from manipulation.user_input import read_json
 
 
@@ -41,30 +43,33 @@ class GenerationResult:
     trials_path: object
 
 
-def run_key(key: TrialKey) -> tuple[TrialKey, dict, object, object]:
-    """Worker body: one observed trial, as plain data (picklable)."""
+def run_key(job: tuple[TrialKey, SkewerConfig | None]) -> tuple[TrialKey, dict, object, object]:
+    """Worker body: one observed trial (its key, and the skewer settings: None for the
+    shipped model), as plain data (picklable)."""
     # Drake loads here, in the worker: a parent that only checks its input stays light.
     from manipulation.execute import run_observed_trial
 
-    out = run_observed_trial(key.scene, key.food, key.action, key.seed)
+    key, skewer = job
+    out = run_observed_trial(key.scene, key.food, key.action, key.seed, skewer=skewer)
     return key, out.record.as_dict(), out.rgb, out.depth
 
 
-def _pool_results(keys: list[TrialKey], workers: int):
-    return trial_pool_map(run_key, keys, workers)
+def _pool_results(jobs: list, workers: int):
+    return trial_pool_map(run_key, jobs, workers)
 
 
-def _ray_results(keys: list[TrialKey], address: str):
-    return ray_map(run_key, keys, address)
+def _ray_results(jobs: list, address: str):
+    return ray_map(run_key, jobs, address)
 
 
 RUN_FILE = "run.json"
 
 
 def _check_compatible(
-    root, master_seed: int, catalogue_sha256: str, code: str, will_run: bool
+    root, master_seed: int, catalogue_sha256: str, code: str, will_run: bool, skewer: dict
 ) -> str:
-    """Refuse to add trials to a directory made with another master seed, catalogue or
+    """Refuse to add trials to a directory made with another master seed, catalogue,
+    skewer settings (``skewer``: :func:`skewer_changes`, {} for the shipped model) or
     code version (the trials would mix two codes under one manifest); returns the code
     version of the directory's trials (``code`` for a new directory). A directory whose
     run file predates the code version (or names another) can still be consolidated, if
@@ -72,15 +77,17 @@ def _check_compatible(
     import json
 
     path = root / RUN_FILE
-    this = {"master_seed": master_seed, "catalogue_sha256": catalogue_sha256}
+    this = {"master_seed": master_seed, "catalogue_sha256": catalogue_sha256, "skewer": skewer}
     if not path.is_file():
         path.write_text(json.dumps({**this, "code_version": code}, indent=2) + "\n")
         return code
     before = json.loads(path.read_text())
     for key, value in this.items():
-        if before.get(key) != value:
+        # A run file from before the skewer settings were recorded was the shipped model's.
+        made_with = before.get(key, {} if key == "skewer" else None)
+        if made_with != value:
             raise BitesimError(
-                f"{root} holds trials made with {key} = {before.get(key)}, this run has "
+                f"{root} holds trials made with {key} = {made_with}, this run has "
                 f"{value}; use another --out directory (or the same {key})"
             )
     made_by = before.get("code_version") or _manifest_code(root)
@@ -108,35 +115,40 @@ def generate_dataset(
     workers: int | None = None,
     ray_address: str | None = None,
     progress: bool = True,
+    skewer: SkewerConfig | None = None,
 ) -> GenerationResult:
     """Run every trial of ``grid`` (default: the full grid) not yet under ``root``; consolidate.
 
-    Safe to interrupt at any point: finished trials are on disk; rerunning continues. A
-    second run into the same directory while this one runs is refused.
+    ``skewer``: the skewer model's settings (None: the shipped model); the manifest records
+    the fields they change. Safe to interrupt at any point: finished trials are on disk;
+    rerunning continues (with the same settings only). A second run into the same directory
+    while this one runs is refused.
     """
     from pathlib import Path
 
     grid = DatasetGrid() if grid is None else grid
     root = Path(root)
     with DirectoryLock(root, "bitesim dataset"):  # one writer; stale temporaries removed
-        return _generate(root, grid, workers, ray_address, progress)
+        return _generate(root, grid, workers, ray_address, progress, skewer)
 
 
-def _generate(root, grid: DatasetGrid, workers, ray_address, progress) -> GenerationResult:
+def _generate(root, grid: DatasetGrid, workers, ray_address, progress, skewer) -> GenerationResult:
     from tqdm import tqdm
 
     t0 = time.perf_counter()
     done = done_trial_ids(root)
     keys = [k for k in grid.keys() if k.trial_id not in done]
     already = grid.size - len(keys)
+    changes = skewer_changes(skewer) if skewer is not None else {}
     made_by = _check_compatible(
-        root, grid.master_seed, catalogue_hash(), code_version(), will_run=bool(keys)
+        root, grid.master_seed, catalogue_hash(), code_version(), bool(keys), changes
     )
     manifest = {
         "code_version": made_by,
         "catalogue_sha256": catalogue_hash(),
         "master_seed": grid.master_seed,
         "grid": grid.as_record(),
+        "skewer": changes,
         "observation": "wrist RGB-D at the pre-grasp pose, before contact (docs/dataset.md)",
     }
     if keys:
@@ -152,7 +164,8 @@ def _generate(root, grid: DatasetGrid, workers, ray_address, progress) -> Genera
         if already:
             bar.write(f"resuming: {already} of {grid.size} trials already stored in {root}")
         successes = 0
-        results = _ray_results(keys, ray_address) if ray_address else _pool_results(keys, workers)
+        jobs = [(key, skewer) for key in keys]
+        results = _ray_results(jobs, ray_address) if ray_address else _pool_results(jobs, workers)
         try:
             for n, (key, record, rgb, depth) in enumerate(results, start=1):
                 record["trial"] = key.k
