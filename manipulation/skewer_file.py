@@ -39,7 +39,7 @@ def load_skewer_config(path) -> SkewerConfig:
         raise ConfigError(
             f"skewer file {path}", "(malformed YAML)", f"valid YAML ({str(err).splitlines()[0]})"
         ) from None
-    return parse_skewer_config(doc, path.name)
+    return parse_skewer_config(doc, f"skewer file {path}")
 
 
 def parse_skewer_config(doc, source: str = "skewer file") -> SkewerConfig:

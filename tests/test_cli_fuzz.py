@@ -42,7 +42,7 @@ OUTPUT_FILES = {"--replay", "--plot", "--json", "--doc"}
 # Options that read a file, or a dataset directory.
 INPUT_FILES = {
     "--catalogue", "--primitive", "--success-table", "--bandit-trials", "--bandit-contexts",
-    "--contexts", "--original",
+    "--contexts", "--original", "--skewer",
 }  # fmt: skip
 INPUT_DIRS = {"--dataset"}
 NAMES = {"--food", "--foods", "--scene", "--scenes", "--action", "--actions", "--train-foods",

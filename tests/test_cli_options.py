@@ -80,3 +80,20 @@ def test_every_usage_error_is_one_line_and_code_2(argv, capsys):
 def test_integer_bounds():
     assert options.SEED("0") == 0 and options.COUNT("1") == 1
     assert options.integer(-3)("-3") == -3
+
+
+def test_a_reader_that_stops_early_ends_the_command_quietly():
+    """`bitesim foods | head -1`: the pipe closes before the command has written; it ends
+    with the shell's broken-pipe status and no traceback."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "learning.cli", "foods"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()  # long before the command prints
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141, err
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
