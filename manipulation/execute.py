@@ -228,7 +228,13 @@ class ObservedTrial:
 
 
 def run_observed_trial(
-    scene: str, food: str, action: str, seed: int, camera=None, skewer: SkewerConfig | None = None
+    scene: str,
+    food: str,
+    action: str,
+    seed: int,
+    camera=None,
+    skewer: SkewerConfig | None = None,
+    primitive_file=None,
 ) -> ObservedTrial:
     """``run_trial`` that also renders the observation the dataset stores.
 
@@ -239,7 +245,16 @@ def run_observed_trial(
     ``run_trial``'s for the same arguments.
     """
     camera = camera or CameraConfig()
-    record, observation = _run(scene, food, action, seed, camera=camera, render=True, skewer=skewer)
+    record, observation = _run(
+        scene,
+        food,
+        action,
+        seed,
+        camera=camera,
+        render=True,
+        skewer=skewer,
+        primitive_file=primitive_file,
+    )
     return ObservedTrial(record, *observation)
 
 

@@ -230,24 +230,54 @@ def test_a_settings_file_round_trips_the_fields_it_changes(tmp_path):
 
 
 def test_a_dataset_is_not_resumed_with_other_skewer_settings(tmp_path):
-    from manipulation.dataset.generate import RUN_FILE, _check_compatible
+    from manipulation.dataset.generate import RUN_FILE, TrialModel, _check_compatible
 
-    hull = skewer_changes(HULL)
+    hull = TrialModel(HULL).as_record()
     assert _check_compatible(tmp_path, 0, "abc", "v1", True, hull) == "v1"
     assert json.loads((tmp_path / RUN_FILE).read_text())["skewer"] == {"entry_point": "hull"}
     assert _check_compatible(tmp_path, 0, "abc", "v1", True, hull) == "v1"
     with pytest.raises(BitesimError, match="skewer"):
-        _check_compatible(tmp_path, 0, "abc", "v1", True, {})
+        _check_compatible(tmp_path, 0, "abc", "v1", True, TrialModel().as_record())
 
 
-def test_a_run_file_from_before_the_settings_were_recorded_is_the_shipped_models(tmp_path):
-    from manipulation.dataset.generate import RUN_FILE, _check_compatible
+def test_a_dataset_is_not_resumed_with_another_primitives_file(tmp_path):
+    from manipulation.dataset.generate import TrialModel, _check_compatible
+    from manipulation.primitives import default_primitives_path
+
+    shipped = default_primitives_path()
+    assert TrialModel(primitive_file=str(shipped)).as_record() == TrialModel().as_record()
+    other = tmp_path / "p.yaml"
+    other.write_text(shipped.read_text().replace("roll_deg: 90", "roll_deg: 80"))
+    record = TrialModel(primitive_file=str(other)).as_record()
+    assert record["primitives_sha256"] is not None
+    assert _check_compatible(tmp_path, 0, "abc", "v1", True, TrialModel().as_record()) == "v1"
+    with pytest.raises(BitesimError, match="primitives_sha256"):
+        _check_compatible(tmp_path, 0, "abc", "v1", True, record)
+
+
+def test_a_primitives_file_without_the_grids_actions_is_refused_before_any_trial(tmp_path):
+    from manipulation.dataset.generate import TrialModel, generate_dataset
+    from manipulation.dataset.grid import DatasetGrid
+    from manipulation.primitives import default_primitives_path
+
+    only_vs = tmp_path / "vs.yaml"
+    text = default_primitives_path().read_text()
+    only_vs.write_text(text.replace("name: TA-90", "name: TA-91"))
+    grid = DatasetGrid(foods=("apple",), scenes=("isolated",), actions=("TA-90",), trials=1)
+    with pytest.raises(ConfigError, match="TA-90"):
+        generate_dataset(tmp_path / "d", grid, workers=1, progress=False,
+                         model=TrialModel(primitive_file=str(only_vs)))  # fmt: skip
+    assert not (tmp_path / "d").exists()
+
+
+def test_a_run_file_from_before_the_model_was_recorded_is_the_shipped_models(tmp_path):
+    from manipulation.dataset.generate import RUN_FILE, TrialModel, _check_compatible
 
     run = {"master_seed": 0, "catalogue_sha256": "abc", "code_version": "v1"}
     (tmp_path / RUN_FILE).write_text(json.dumps(run))
-    assert _check_compatible(tmp_path, 0, "abc", "v1", True, {}) == "v1"
+    assert _check_compatible(tmp_path, 0, "abc", "v1", True, TrialModel().as_record()) == "v1"
     with pytest.raises(BitesimError, match="skewer"):
-        _check_compatible(tmp_path, 0, "abc", "v1", True, skewer_changes(EVERY))
+        _check_compatible(tmp_path, 0, "abc", "v1", True, TrialModel(EVERY).as_record())
 
 
 def test_the_report_names_the_settings_a_dataset_was_made_with():

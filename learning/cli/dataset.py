@@ -23,6 +23,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     options.add_seed(p)
     options.add_skewer(p)
+    p.add_argument("--primitive", default=None, metavar="FILE",
+                   help="a primitives YAML file defining every action run (default: the six "
+                        "canonical ones)")  # fmt: skip
     options.add_workers(p, what="local processes")
     options.add_value(p, "--ray", "ADDRESS", "run as Ray tasks on an existing cluster (`auto`: "
                       "the one this machine is in)")  # fmt: skip
@@ -32,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from manipulation.dataset.generate import generate_dataset
+    from manipulation.dataset.generate import TrialModel, generate_dataset
     from manipulation.dataset.grid import DatasetGrid
     from manipulation.errors import ConfigError
 
@@ -52,9 +55,9 @@ def run(args: argparse.Namespace) -> int:
                    MAX_TRIALS_UNFORCED, args.force)  # fmt: skip
     if args.ray is not None and args.workers is not None:
         raise ConfigError("--workers", args.workers, "not given with --ray (Ray schedules)")
-    skewer = options.skewer_config(args)
+    model = TrialModel(options.skewer_config(args), args.primitive)
     result = generate_dataset(
-        args.out, grid, args.workers, args.ray, progress=not args.quiet, skewer=skewer
+        args.out, grid, args.workers, args.ray, progress=not args.quiet, model=model
     )
     from manipulation.dataset.store import load_dataset
 

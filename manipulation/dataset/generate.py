@@ -11,10 +11,12 @@ the same function on the same seeds, so they give the same dataset.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 from manipulation.atomic import DirectoryLock
 from manipulation.dataset.grid import DatasetGrid, TrialKey
@@ -28,6 +30,7 @@ from manipulation.dataset.store import (
 from manipulation.errors import BitesimError
 from manipulation.foods import catalogue_hash
 from manipulation.parallel import ray_map, trial_pool_map
+from manipulation.primitives import default_primitives_path, get_primitive
 from manipulation.skewer_file import skewer_changes
 from manipulation.tines import SkewerConfig
 from manipulation.user_input import read_json
@@ -43,14 +46,45 @@ class GenerationResult:
     trials_path: object
 
 
-def run_key(job: tuple[TrialKey, SkewerConfig | None]) -> tuple[TrialKey, dict, object, object]:
-    """Worker body: one observed trial (its key, and the skewer settings: None for the
-    shipped model), as plain data (picklable)."""
+@dataclass(frozen=True)
+class TrialModel:
+    """How a dataset's trials run besides their seeds: the skewer model's settings (None:
+    the shipped model; manipulation/skewer_file.py) and the primitives file (None: the
+    shipped six). The manifest and the run file record it (:meth:`as_record`)."""
+
+    skewer: SkewerConfig | None = None
+    primitive_file: str | None = None
+
+    def as_record(self) -> dict:
+        """{"skewer": the fields changed ({} shipped), "primitives_sha256": the file's
+        SHA-256 (None for the shipped file, named or not)}."""
+        changes = skewer_changes(self.skewer) if self.skewer is not None else {}
+        digest = None
+        if self.primitive_file is not None:
+            digest = hashlib.sha256(Path(self.primitive_file).read_bytes()).hexdigest()
+            shipped = hashlib.sha256(default_primitives_path().read_bytes()).hexdigest()
+            digest = None if digest == shipped else digest
+        return {"skewer": changes, "primitives_sha256": digest}
+
+    def check(self, actions) -> None:
+        """Fail before any trial if the primitives file lacks one of ``actions`` (or is bad)."""
+        for action in actions:
+            get_primitive(action, self.primitive_file)
+
+
+SHIPPED_MODEL = TrialModel().as_record()  # what a run file from before the model was recorded holds
+
+
+def run_key(job: tuple[TrialKey, TrialModel]) -> tuple[TrialKey, dict, object, object]:
+    """Worker body: one observed trial (its key, and how it runs), as plain data (picklable)."""
     # Drake loads here, in the worker: a parent that only checks its input stays light.
     from manipulation.execute import run_observed_trial
 
-    key, skewer = job
-    out = run_observed_trial(key.scene, key.food, key.action, key.seed, skewer=skewer)
+    key, model = job
+    out = run_observed_trial(
+        key.scene, key.food, key.action, key.seed, skewer=model.skewer,
+        primitive_file=model.primitive_file,
+    )  # fmt: skip
     return key, out.record.as_dict(), out.rgb, out.depth
 
 
@@ -66,25 +100,25 @@ RUN_FILE = "run.json"
 
 
 def _check_compatible(
-    root, master_seed: int, catalogue_sha256: str, code: str, will_run: bool, skewer: dict
+    root, master_seed: int, catalogue_sha256: str, code: str, will_run: bool, model: dict
 ) -> str:
-    """Refuse to add trials to a directory made with another master seed, catalogue,
-    skewer settings (``skewer``: :func:`skewer_changes`, {} for the shipped model) or
-    code version (the trials would mix two codes under one manifest); returns the code
+    """Refuse to add trials to a directory made with another master seed, catalogue, trial
+    model (``model``: :meth:`TrialModel.as_record`) or code version (the trials would mix
+    two codes under one manifest); returns the code
     version of the directory's trials (``code`` for a new directory). A directory whose
     run file predates the code version (or names another) can still be consolidated, if
     nothing is left to run: its manifest keeps the version its trials were made with."""
     import json
 
     path = root / RUN_FILE
-    this = {"master_seed": master_seed, "catalogue_sha256": catalogue_sha256, "skewer": skewer}
+    this = {"master_seed": master_seed, "catalogue_sha256": catalogue_sha256, **model}
     if not path.is_file():
         path.write_text(json.dumps({**this, "code_version": code}, indent=2) + "\n")
         return code
     before = json.loads(path.read_text())
     for key, value in this.items():
-        # A run file from before the skewer settings were recorded was the shipped model's.
-        made_with = before.get(key, {} if key == "skewer" else None)
+        # A run file from before the trial model was recorded was the shipped model's.
+        made_with = before.get(key, SHIPPED_MODEL.get(key))
         if made_with != value:
             raise BitesimError(
                 f"{root} holds trials made with {key} = {made_with}, this run has "
@@ -115,40 +149,41 @@ def generate_dataset(
     workers: int | None = None,
     ray_address: str | None = None,
     progress: bool = True,
-    skewer: SkewerConfig | None = None,
+    model: TrialModel = TrialModel(),
 ) -> GenerationResult:
     """Run every trial of ``grid`` (default: the full grid) not yet under ``root``; consolidate.
 
-    ``skewer``: the skewer model's settings (None: the shipped model); the manifest records
-    the fields they change. Safe to interrupt at any point: finished trials are on disk;
-    rerunning continues (with the same settings only). A second run into the same directory
-    while this one runs is refused.
+    ``model``: the skewer settings and primitives file every trial runs with (default the
+    shipped ones); the manifest records them. Safe to interrupt at any point: finished trials
+    are on disk; rerunning continues (with the same model only). A second run into the same
+    directory while this one runs is refused.
     """
     from pathlib import Path
 
     grid = DatasetGrid() if grid is None else grid
+    model.check(grid.actions)
     root = Path(root)
     with DirectoryLock(root, "bitesim dataset"):  # one writer; stale temporaries removed
-        return _generate(root, grid, workers, ray_address, progress, skewer)
+        return _generate(root, grid, workers, ray_address, progress, model)
 
 
-def _generate(root, grid: DatasetGrid, workers, ray_address, progress, skewer) -> GenerationResult:
+def _generate(root, grid: DatasetGrid, workers, ray_address, progress, model) -> GenerationResult:
     from tqdm import tqdm
 
     t0 = time.perf_counter()
     done = done_trial_ids(root)
     keys = [k for k in grid.keys() if k.trial_id not in done]
     already = grid.size - len(keys)
-    changes = skewer_changes(skewer) if skewer is not None else {}
+    record = model.as_record()
     made_by = _check_compatible(
-        root, grid.master_seed, catalogue_hash(), code_version(), bool(keys), changes
+        root, grid.master_seed, catalogue_hash(), code_version(), bool(keys), record
     )
     manifest = {
         "code_version": made_by,
         "catalogue_sha256": catalogue_hash(),
         "master_seed": grid.master_seed,
         "grid": grid.as_record(),
-        "skewer": changes,
+        **record,
         "observation": "wrist RGB-D at the pre-grasp pose, before contact (docs/dataset.md)",
     }
     if keys:
@@ -164,7 +199,7 @@ def _generate(root, grid: DatasetGrid, workers, ray_address, progress, skewer) -
         if already:
             bar.write(f"resuming: {already} of {grid.size} trials already stored in {root}")
         successes = 0
-        jobs = [(key, skewer) for key in keys]
+        jobs = [(key, model) for key in keys]
         results = _ray_results(jobs, ray_address) if ray_address else _pool_results(jobs, workers)
         try:
             for n, (key, record, rgb, depth) in enumerate(results, start=1):
