@@ -416,6 +416,8 @@ def _header(report: Report) -> str:
     if m.get("skewer"):  # the skewer settings it changed from the shipped model's
         changed = ", ".join(f"{k} {v}" for k, v in sorted(m["skewer"].items()))
         extra.append(f"skewer settings changed: {changed}")
+    if m.get("primitives_sha256"):  # another primitives file than the shipped one
+        extra.append(f"primitives file sha256 {m['primitives_sha256'][:12]}")
     tail = f"; {', '.join(extra)}" if extra else ""
     return (
         f"dataset {report.source}: {report.n_trials} trials ({report.n_success} successes), "

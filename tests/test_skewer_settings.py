@@ -293,8 +293,12 @@ def test_the_report_names_the_settings_a_dataset_was_made_with():
         source="d", n_trials=1, n_success=1,
     )  # fmt: skip
     assert "skewer settings changed: entry_point hull" in _header(report)
-    report.manifest = {"master_seed": 0, "skewer": {}}
-    assert "skewer" not in _header(report)
+    report.manifest = {"master_seed": 0, "skewer": {}, "primitives_sha256": "ab" * 32}
+    assert "skewer" not in _header(report) and "primitives file sha256 abababababab" in _header(
+        report
+    )
+    report.manifest = {"master_seed": 0, "skewer": {}, "primitives_sha256": None}
+    assert "primitives" not in _header(report)
 
 
 # --- in the simulation: the settings reach the trial, and the kept stations keep apart -------
