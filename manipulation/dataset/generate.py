@@ -104,8 +104,8 @@ def _check_compatible(
 ) -> str:
     """Refuse to add trials to a directory made with another master seed, catalogue, trial
     model (``model``: :meth:`TrialModel.as_record`) or code version (the trials would mix
-    two codes under one manifest); returns the code
-    version of the directory's trials (``code`` for a new directory). A directory whose
+    two codes under one manifest); returns the code version of the directory's trials
+    (``code`` for a new directory). A directory whose
     run file predates the code version (or names another) can still be consolidated, if
     nothing is left to run: its manifest keeps the version its trials were made with."""
     import json
@@ -158,8 +158,6 @@ def generate_dataset(
     are on disk; rerunning continues (with the same model only). A second run into the same
     directory while this one runs is refused.
     """
-    from pathlib import Path
-
     grid = DatasetGrid() if grid is None else grid
     model.check(grid.actions)
     root = Path(root)
