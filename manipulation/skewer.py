@@ -86,6 +86,24 @@ __all__ = [
 ]
 
 
+def elastic_force_on_M(surface) -> np.ndarray:
+    """The elastic part of a hydroelastic contact's force on geometry M (world frame): its
+    pressure field e integrated over the surface, sum of e * area * n over the faces, without
+    the dissipation Drake adds to it."""
+    force = np.zeros(3)
+    if surface.is_triangle():
+        mesh, field = surface.tri_mesh_W(), surface.tri_e_MN()
+        for f in range(mesh.num_triangles()):
+            e = field.Evaluate(f, np.array([1 / 3, 1 / 3, 1 / 3]))
+            force += e * mesh.area(f) * np.asarray(mesh.face_normal(f))
+    else:
+        mesh, field = surface.poly_mesh_W(), surface.poly_e_MN()
+        for f in range(mesh.num_faces()):
+            e = field.EvaluateCartesian(f, mesh.element_centroid(f))
+            force += e * mesh.area(f) * np.asarray(mesh.face_normal(f))
+    return force
+
+
 def kinematics_of(fork_body, food_body, plant_context) -> Kinematics:
     """The fork's and food's poses and velocities in ``plant_context`` as numpy arrays."""
     X_WF, X_WO = fork_body.EvalPoseInWorld(plant_context), food_body.EvalPoseInWorld(plant_context)
@@ -215,8 +233,14 @@ class SkewerModel:
     def tine_forces_on_food(self, plant_context) -> list[np.ndarray]:
         """Force (world frame) each tine's contact exerts on the food, from the last step,
         in the order of :attr:`tines`."""
+        return self._tine_contact_forces(plant_context, elastic=False)[0]
+
+    def _tine_contact_forces(self, plant_context, elastic: bool):
+        """(each tine's contact force on the food, and with ``elastic`` the part of it its
+        pressure field's elastic pressure makes, else None), world frame, last step."""
         results = self.plant.get_contact_results_output_port().Eval(plant_context)
         forces = [np.zeros(3) for _ in self.geometry]
+        pressing = [np.zeros(3) for _ in self.geometry] if elastic else None
         food = self.food_geometry_id
         for i in range(results.num_hydroelastic_contacts()):
             info = results.hydroelastic_contact_info(i)
@@ -233,7 +257,10 @@ class SkewerModel:
                 # F_Ac_W acts on the body of geometry M.
                 f = np.asarray(info.F_Ac_W().translational())
                 forces[k] += f if sign > 0 else -f
-        return forces
+                if elastic:
+                    e = elastic_force_on_M(surface)
+                    pressing[k] += e if sign > 0 else -e
+        return forces, pressing
 
     def clear_of_food(self, plant_context) -> bool:
         """Whether every tine is free, has not met the food since it was last clear of it,
@@ -255,8 +282,10 @@ class SkewerModel:
             return []
         # Only a free tine reads its contact force (a tine inside has its contact filtered,
         # a released one waits to be clear): without one the contact results are not read.
+        pressing = None  # the elastic part, where the puncture reads only it
         if any(tine.state == FREE for tine in self.tines):
-            contact = self.tine_forces_on_food(pc)
+            elastic = self.config.puncture_force == "elastic"
+            contact, pressing = self._tine_contact_forces(pc, elastic)
         else:
             contact = [np.zeros(3) for _ in self.geometry]
         kin = None  # read from the plant only when a tine needs it
@@ -270,6 +299,7 @@ class SkewerModel:
             events, actions = step_tine(
                 geom, tine, kin, contact[i], t, self.time_step, self.mechanics, self.config,
                 check, lambda i=i: self._separated(pc, i),
+                press_W=pressing[i] if pressing is not None else None,
             )  # fmt: skip
             self._apply(root_context, pc, i, actions)
             new_events.extend(events)

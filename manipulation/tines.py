@@ -26,6 +26,7 @@ from manipulation.errors import ConfigError
 FREE, INSIDE, RELEASED = "free", "inside", "released"
 EDGE_SPLIT_LEVELS = ("entry", "every")  # SkewerConfig.edge_split_levels
 ENTRY_POINTS = ("first_contact", "hull")  # SkewerConfig.entry_point
+PUNCTURE_FORCES = ("contact", "elastic")  # SkewerConfig.puncture_force
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,11 @@ class SkewerConfig:
     the surface (so the labels depend on the time step). "hull": where the tine's axis
     enters the food's convex hull, whatever step registered the touch, and the tine pierces
     only once its tip is past that point (the converged entry).
-    These two are readings the team has not chosen between (docs/calibration_notes.md,
+    puncture_force: the force the puncture test reads. "contact" (shipped): the tine's whole
+    contact force, whose dissipation is most of it on the step a tine first touches (so a
+    tine pierces on that step). "elastic": only its pressure field's elastic part, so a tine
+    presses on the piece until its indentation builds the puncture force.
+    These three are readings the team has not chosen between (docs/calibration_notes.md,
     "Where it stands"): the alternatives are the more faithful, the defaults the better fit.
     """
 
@@ -94,11 +99,13 @@ class SkewerConfig:
     split_reread_step_m: float = 0.0005
     edge_split_levels: str = "entry"
     entry_point: str = "first_contact"
+    puncture_force: str = "contact"
 
     def __post_init__(self) -> None:
         for name, valid in (
             ("edge_split_levels", EDGE_SPLIT_LEVELS),
             ("entry_point", ENTRY_POINTS),
+            ("puncture_force", PUNCTURE_FORCES),
         ):
             if getattr(self, name) not in valid:
                 raise ConfigError(f"skewer.{name}", getattr(self, name), valid)
@@ -411,6 +418,7 @@ def step_tine(
     config: SkewerConfig,
     check_separation: bool,
     separated: Callable[[], bool],
+    press_W: np.ndarray | None = None,
 ) -> tuple[list[SkewerEvent], Actions]:
     """Advance one tine after a simulation step.
 
@@ -420,6 +428,8 @@ def step_tine(
     ``check_separation``: whether this step checks if a released tine is clear of the food
     (every ``separation_check_steps`` steps); ``separated`` answers it (a geometry query
     only the driver can make, so it is asked only when needed).
+    ``press_W``: the force the puncture test reads instead of ``contact_W`` (the contact's
+    elastic part, for ``puncture_force`` "elastic"); None: ``contact_W``.
     """
     events: list[SkewerEvent] = []
     actions = Actions()
@@ -433,7 +443,8 @@ def step_tine(
             if tine.entry_O is None:
                 tine.entry_O = entry_point_O(mech, kin, tip_W, axis_W, config)
             tine.depth_m = depth_past_entry_m(tip_W, axis_W, tine, kin)
-            pierces = float(np.dot(contact_W, axis_W)) >= mech.puncture_force_n
+            press = contact_W if press_W is None else press_W  # what the puncture reads
+            pierces = float(np.dot(press, axis_W)) >= mech.puncture_force_n
             if config.entry_point == "hull":
                 pierces = pierces and tine.depth_m > 0.0  # its tip is through the surface
             if pierces and not perforates(mech, config, tip_W):
