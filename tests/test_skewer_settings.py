@@ -82,18 +82,23 @@ def entered(depth_m: float) -> TineState:
 
 
 @pytest.mark.parametrize(
-    "kwargs, field",
-    [({"edge_split_levels": "all"}, "edge_split_levels"), ({"entry_point": "tip"}, "entry_point")],
+    "kwargs, valid",
+    [
+        ({"edge_split_levels": "all"}, "entry, every"),
+        ({"entry_point": "tip"}, "first_contact, hull"),
+        ({"puncture_force": "total"}, "contact, elastic"),
+    ],
 )
-def test_an_unknown_reading_is_refused_naming_the_field_and_the_readings(kwargs, field):
-    with pytest.raises(ConfigError, match=field) as err:
+def test_an_unknown_reading_is_refused_naming_the_field_and_the_readings(kwargs, valid):
+    with pytest.raises(ConfigError, match=next(iter(kwargs))) as err:
         SkewerConfig(**kwargs)
-    assert "entry" in str(err.value) or "first_contact" in str(err.value)
+    assert valid in str(err.value)
 
 
 def test_the_shipped_readings_are_the_defaults():
     config = SkewerConfig()
-    assert (config.edge_split_levels, config.entry_point) == ("entry", "first_contact")
+    readings = (config.edge_split_levels, config.entry_point, config.puncture_force)
+    assert readings == ("entry", "first_contact", "contact")
     assert skewer_changes(config) == {}
 
 
@@ -169,6 +174,23 @@ def test_a_touch_a_step_deep_enters_at_the_tip_or_at_the_surface():
 def test_under_the_hull_entry_a_tip_not_yet_through_the_surface_does_not_pierce():
     assert _first_touch(SkewerConfig(), 0.0).state == INSIDE  # shipped: pierces where it is
     assert _first_touch(HULL, 0.0).state == FREE
+
+
+# --- the force the puncture reads ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("press_n, pierced", [(None, True), (0.3, False), (0.6, True)])
+def test_the_puncture_reads_the_pressing_force_it_is_given(press_n, pierced):
+    """0.6 N of contact along the tine (threshold 0.5 N): with no pressing force given the
+    test reads the contact's; given its elastic part it reads that (0.3 N: not yet)."""
+    tine = TineState()
+    press_W = None if press_n is None else np.array([0.0, 0.0, -press_n])
+    step_tine(
+        GEOMETRY, tine, kin(0.001), np.array([0.0, 0.0, -0.6]), 0.1, 0.005,
+        piece(0.01, flare=0.0), SkewerConfig(), False, lambda: False, press_W=press_W,
+    )  # fmt: skip
+    assert (tine.state == INSIDE) is pierced
+    assert tine.touched and tine.peak_force_n == pytest.approx(0.6)  # the contact's, always
 
 
 # --- the settings file ---------------------------------------------------------------------
@@ -319,3 +341,17 @@ def test_a_trial_runs_with_the_settings_it_is_given_and_the_kept_stations_do_not
     assert other.success
     assert again.as_dict()["events"] == first.as_dict()["events"]
     assert (again.success, again.insert_depth_mm) == (first.success, first.insert_depth_mm)
+
+
+def test_a_tine_that_pierces_on_its_elastic_force_only_pushes_a_berry_first():
+    """Cherry tomato VS-0 in isolation, seed 1: pierced by three tines on the shipped model;
+    when the puncture reads only the elastic part of the contact force, the tines press the
+    berry away before they build it (docs/benchmarks.md, "A tine that presses before it
+    pierces")."""
+    from manipulation.execute import run_trial
+
+    elastic = load_skewer_config(ROOT / "bench" / "readings" / "elastic_puncture.yaml")
+    shipped = run_trial("isolated", "cherry_tomato", "VS-0", 1)
+    pressed = run_trial("isolated", "cherry_tomato", "VS-0", 1, skewer=elastic)
+    assert shipped.success and shipped.tines_punctured == 3
+    assert (pressed.reason, pressed.tines_punctured) == ("pushed_away", 0)
