@@ -35,6 +35,7 @@ class TrialSpec:
     action: str
     seed: int
     primitive: object = None  # a Primitive to run instead of the named action
+    skewer: object = None  # a SkewerConfig to run the skewer model with (None: shipped)
 
 
 def _run(spec: TrialSpec) -> dict:
@@ -42,7 +43,7 @@ def _run(spec: TrialSpec) -> dict:
     from manipulation.execute import run_trial
 
     action = spec.primitive if spec.primitive is not None else spec.action
-    return run_trial(spec.scene, spec.food, action, spec.seed).as_dict()
+    return run_trial(spec.scene, spec.food, action, spec.seed, skewer=spec.skewer).as_dict()
 
 
 def _ray_task(fn, item):

@@ -165,8 +165,14 @@ def record_trial_html(path, scene: str, food: str, action: str, seed: int, **tri
 
 def record_sweep_replay(path, record: dict) -> Path:
     """Replay one trial of a sweep (``record`` from :func:`manipulation.sweep.run_sweep`,
-    with its primitive's fields) as a self-contained HTML file."""
+    with its primitive's fields and the skewer settings it ran with) as a self-contained
+    HTML file."""
+    from manipulation.skewer_file import parse_skewer_config
+
+    changes = record.get("skewer") or {}
+    skewer = parse_skewer_config({"skewer": changes}, "sweep record") if changes else None
     _, written = record_trial_html(
-        path, record["scene"], record["food"], primitive_of(record), record["seed"]
-    )
+        path, record["scene"], record["food"], primitive_of(record), record["seed"],
+        skewer=skewer,
+    )  # fmt: skip
     return written

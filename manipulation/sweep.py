@@ -35,6 +35,8 @@ from manipulation.errors import ConfigError
 from manipulation.intervals import PairCounts, independent_difference, paired_difference, wilson
 from manipulation.parallel import TrialSpec, run_specs
 from manipulation.primitives import FIELD_RANGES, Primitive, parse_primitive
+from manipulation.skewer_file import skewer_changes
+from manipulation.tines import SkewerConfig
 
 JOURNAL = "trials.jsonl"
 MAX_VARY_FIELDS = 2
@@ -99,6 +101,7 @@ class SweepConfig:
     workers: int | None = None
     ray_address: str | None = None
     progress: bool = True
+    skewer: SkewerConfig | None = None  # the skewer model's settings (None: shipped)
 
     def __post_init__(self):
         names = [p.name for p in self.primitives]
@@ -122,7 +125,7 @@ class SweepConfig:
 
     def specs(self) -> list[TrialSpec]:
         return [
-            TrialSpec(scene, food, prim.name, self.first_seed + k, prim)
+            TrialSpec(scene, food, prim.name, self.first_seed + k, prim, self.skewer)
             for prim in self.run_primitives
             for food in self.foods
             for scene in self.scenes
@@ -131,10 +134,17 @@ class SweepConfig:
 
 
 def _spec_key(spec: TrialSpec) -> str:
-    """A trial's identity in the journal: the primitive's every field, scene, food, seed."""
-    return json.dumps(
-        [spec.primitive.as_dict(), spec.scene, spec.food, int(spec.seed)], sort_keys=True
-    )
+    """A trial's identity in the journal: the primitive's every field, scene, food, seed,
+    and the skewer settings it changes, if any (a shipped-model trial's key has none, so
+    journals written before the settings existed stay valid)."""
+    key = [spec.primitive.as_dict(), spec.scene, spec.food, int(spec.seed)]
+    changes = _skewer_record(spec.skewer)
+    return json.dumps(key + [changes] if changes else key, sort_keys=True)
+
+
+def _skewer_record(skewer: SkewerConfig | None) -> dict:
+    """The fields ``skewer`` changes from the shipped model's ({} for None)."""
+    return skewer_changes(skewer) if skewer is not None else {}
 
 
 def read_journal(path: Path) -> dict[str, dict]:
@@ -203,6 +213,7 @@ def _run_sweep(config: SweepConfig, out_dir: Path) -> SweepResult:
     for s in specs:
         record = dict(done[_spec_key(s)])
         record["primitive"] = s.primitive.as_dict()
+        record["skewer"] = _skewer_record(s.skewer)
         records.append(record)
     return SweepResult(config, records, ran, len(specs) - ran, config.run_primitives)
 

@@ -252,6 +252,12 @@ def write_report(result: SweepResult, out: Path, write_replay=None) -> list[Path
         "error. Intervals are 95%: Wilson for rates, Newcombe's paired score interval for "
         "differences.</p>"
     )
+    changes = records[0].get("skewer") if records else None
+    if changes:  # every trial of a sweep runs with the same settings
+        named = ", ".join(f"{k} = {v}" for k, v in sorted(changes.items()))
+        intro += (
+            f"<p>Skewer model settings changed from the shipped model's: {html.escape(named)}.</p>"
+        )
     body = intro + "".join(f"<h2>{html.escape(t)}</h2>{s}" for t, s in sections)
     page = (
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Bitesim sweep</title>"

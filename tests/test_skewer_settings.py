@@ -355,3 +355,39 @@ def test_a_tine_that_pierces_on_its_elastic_force_only_pushes_a_berry_first():
     pressed = run_trial("isolated", "cherry_tomato", "VS-0", 1, skewer=elastic)
     assert shipped.success and shipped.tines_punctured == 3
     assert (pressed.reason, pressed.tines_punctured) == ("pushed_away", 0)
+
+
+# --- the primitive-validation sweep ------------------------------------------------------------
+
+
+def test_a_shipped_sweep_trials_journal_key_is_unchanged_and_a_settings_one_names_them():
+    from manipulation.primitives import get_primitive
+    from manipulation.sweep import SweepConfig, _spec_key
+
+    prim = get_primitive("VS-0")
+    shipped = SweepConfig((prim,), ("apple",), ("isolated",), seeds=1).specs()[0]
+    hull = SweepConfig((prim,), ("apple",), ("isolated",), seeds=1, skewer=HULL).specs()[0]
+    assert json.loads(_spec_key(shipped)) == [prim.as_dict(), "isolated", "apple", 0]
+    assert json.loads(_spec_key(hull))[-1] == {"entry_point": "hull"}
+
+
+def test_a_sweep_runs_with_its_settings_and_keeps_them_apart_in_its_journal(tmp_path):
+    """Cherry tomato VS-0, seed 1: pushed away with the elastic puncture, pierced shipped; both
+    sweeps into one directory run their own trial, and each record names its settings."""
+    from manipulation.primitives import get_primitive
+    from manipulation.sweep import SweepConfig, run_sweep
+
+    elastic = load_skewer_config(ROOT / "bench" / "readings" / "elastic_puncture.yaml")
+    prim = get_primitive("VS-0")
+
+    def sweep(skewer):
+        config = SweepConfig((prim,), ("cherry_tomato",), ("isolated",), seeds=1, first_seed=1,
+                             workers=1, progress=False, skewer=skewer)  # fmt: skip
+        return run_sweep(config, tmp_path)
+
+    pressed, shipped = sweep(elastic), sweep(None)
+    assert (pressed.ran, shipped.ran) == (1, 1)
+    assert pressed.records[0]["reason"] == "pushed_away"
+    assert pressed.records[0]["skewer"] == {"puncture_force": "elastic"}
+    assert shipped.records[0]["success"] and shipped.records[0]["skewer"] == {}
+    assert sweep(elastic).ran == 0  # resumed from the journal

@@ -45,6 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     options.add_names(p, "--scenes", "scenes")
     p.add_argument("--seeds", type=int, default=3, help="seeds per food and scene (default 3)")
     p.add_argument("--first-seed", type=int, default=0, help="first seed (default 0)")
+    options.add_skewer(p)
     options.add_workers(p, what="processes")
     options.add_value(p, "--ray", "ADDRESS", "run on this Ray cluster")
     options.add_flag(p, "--no-replays", "skip the Meshcat replays")
@@ -105,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
         vary=vary,
         workers=args.workers,
         ray_address=args.ray,
+        skewer=options.skewer_config(args),
     )
     from manipulation.user_input import MAX_TRIALS_UNFORCED, check_run_size
 
