@@ -32,23 +32,6 @@ os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 sys.path.insert(0, os.getcwd())  # the code under test, ahead of the editable install
 
 
-def elastic_force_on_M(surface) -> np.ndarray:
-    """The pressure field's force on geometry M of a hydroelastic contact surface (world
-    frame): the sum over faces of e * area * n, n pointing out of N into M."""
-    force = np.zeros(3)
-    if surface.is_triangle():
-        mesh, field = surface.tri_mesh_W(), surface.tri_e_MN()
-        for f in range(mesh.num_triangles()):
-            e = field.Evaluate(f, np.array([1 / 3, 1 / 3, 1 / 3]))
-            force += e * mesh.area(f) * np.asarray(mesh.face_normal(f))
-    else:
-        mesh, field = surface.poly_mesh_W(), surface.poly_e_MN()
-        for f in range(mesh.num_faces()):
-            e = field.EvaluateCartesian(f, mesh.element_centroid(f))
-            force += e * mesh.area(f) * np.asarray(mesh.face_normal(f))
-    return force
-
-
 class FirstTouchProbe:
     """Wraps ``SkewerModel.tine_forces_on_food`` to log each tine's first touching step."""
 
@@ -84,6 +67,8 @@ class FirstTouchProbe:
 
     @staticmethod
     def _elastic(model, plant_context, k: int) -> float:
+        from manipulation.skewer import elastic_force_on_M
+
         results = model.plant.get_contact_results_output_port().Eval(plant_context)
         food = model.food_geometry_id
         for i in range(results.num_hydroelastic_contacts()):

@@ -33,10 +33,9 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from manipulation.errors import ConfigError
-from manipulation.user_input import read_user_text
+from manipulation.user_input import read_user_yaml
 
 # Canonical index order of the original dataset code (method.md, "Spaces").
 ACTIONS = ("VS-0", "VS-90", "TV-0", "TV-90", "TA-0", "TA-90")
@@ -168,13 +167,7 @@ def load_primitives(path: str | Path | None = None) -> list[Primitive]:
 def _load_cached(path_text: str, _stamp) -> tuple[Primitive, ...]:
     path = Path(path_text)
     source = path.name
-    try:
-        doc = yaml.safe_load(read_user_text(path, "primitive file"))
-    except yaml.YAMLError as err:
-        raise ConfigError(
-            f"primitive file {path}", "(malformed YAML)", f"valid YAML ({str(err).splitlines()[0]})"
-        ) from None
-    return tuple(parse_primitives(doc, source))
+    return tuple(parse_primitives(read_user_yaml(path, "primitive file"), source))
 
 
 def get_primitive(name: str, path: str | Path | None = None) -> Primitive:

@@ -33,6 +33,7 @@ from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from manipulation.atomic import atomic_write_text
 from manipulation.errors import BitesimError
 from manipulation.execute import run_trial
+from manipulation.skewer_file import parse_skewer_config
 from manipulation.sweep import primitive_of
 from manipulation.tines import FREE, INSIDE, RELEASED
 
@@ -167,8 +168,6 @@ def record_sweep_replay(path, record: dict) -> Path:
     """Replay one trial of a sweep (``record`` from :func:`manipulation.sweep.run_sweep`,
     with its primitive's fields and the skewer settings it ran with) as a self-contained
     HTML file."""
-    from manipulation.skewer_file import parse_skewer_config
-
     changes = record.get("skewer") or {}
     skewer = parse_skewer_config({"skewer": changes}, "sweep record") if changes else None
     _, written = record_trial_html(

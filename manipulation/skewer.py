@@ -284,8 +284,10 @@ class SkewerModel:
         # a released one waits to be clear): without one the contact results are not read.
         pressing = None  # the elastic part, where the puncture reads only it
         if any(tine.state == FREE for tine in self.tines):
-            elastic = self.config.puncture_force == "elastic"
-            contact, pressing = self._tine_contact_forces(pc, elastic)
+            if self.config.puncture_force == "elastic":
+                contact, pressing = self._tine_contact_forces(pc, elastic=True)
+            else:
+                contact = self.tine_forces_on_food(pc)
         else:
             contact = [np.zeros(3) for _ in self.geometry]
         kin = None  # read from the plant only when a tine needs it

@@ -20,11 +20,9 @@ import typing
 from dataclasses import fields
 from pathlib import Path
 
-import yaml
-
 from manipulation.errors import ConfigError
 from manipulation.tines import SkewerConfig
-from manipulation.user_input import read_user_text
+from manipulation.user_input import read_user_yaml
 
 SECTION_FIELDS = ("tine_section_tip_m", "tine_section_root_m")
 
@@ -33,13 +31,7 @@ def load_skewer_config(path) -> SkewerConfig:
     """The :class:`SkewerConfig` a settings file describes (module docstring); a bad file,
     an unknown field or a bad value raises :class:`ConfigError` naming it."""
     path = Path(path)
-    try:
-        doc = yaml.safe_load(read_user_text(path, "skewer file"))
-    except yaml.YAMLError as err:
-        raise ConfigError(
-            f"skewer file {path}", "(malformed YAML)", f"valid YAML ({str(err).splitlines()[0]})"
-        ) from None
-    return parse_skewer_config(doc, f"skewer file {path}")
+    return parse_skewer_config(read_user_yaml(path, "skewer file"), f"skewer file {path}")
 
 
 def parse_skewer_config(doc, source: str = "skewer file") -> SkewerConfig:

@@ -33,6 +33,19 @@ def read_user_text(path, what: str, valid: str = "an existing YAML file") -> str
         raise ConfigError(what, str(path), f"{valid} ({type(err).__name__})") from None
 
 
+def read_user_yaml(path, what: str):
+    """The parsed YAML of a file the user named (:func:`read_user_text`'s checks first), or a
+    ConfigError naming ``what``, the path and the parser's first line if it is not YAML."""
+    import yaml
+
+    try:
+        return yaml.safe_load(read_user_text(path, what))
+    except yaml.YAMLError as err:
+        raise ConfigError(
+            f"{what} {path}", "(malformed YAML)", f"valid YAML ({str(err).splitlines()[0]})"
+        ) from None
+
+
 def _blocking_file(path: Path) -> Path | None:
     """The nearest existing ancestor of ``path`` (itself excluded) if it is not a directory."""
     for parent in path.absolute().parents:
