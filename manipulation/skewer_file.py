@@ -1,12 +1,13 @@
 """A skewer-model settings file: the fields of :class:`~manipulation.tines.SkewerConfig` to
-change, as YAML, for ``bitesim trial``/``bitesim dataset --skewer FILE`` and the paired
-re-simulation (``bench/resimulate_shipped.py --skewer FILE``).
+change, as YAML, for ``bitesim trial``/``sweep``/``dataset --skewer FILE`` and the paired
+re-simulation (``bench/resimulate_shipped.py --skewer FILE``); examples in bench/readings/.
 
 The form (every field left out keeps its shipped default)::
 
     skewer:
       edge_split_levels: every     # or: entry (shipped)
       entry_point: hull            # or: first_contact (shipped)
+      puncture_force: elastic      # or: contact (shipped)
 
 :func:`skewer_changes` gives the fields a config changes, which a dataset's manifest
 records, so that a dataset made with other readings says so and is never resumed with the
@@ -79,9 +80,11 @@ def _positive(value) -> bool:
     )
 
 
-def skewer_changes(config: SkewerConfig) -> dict:
+def skewer_changes(config: SkewerConfig | None) -> dict:
     """The fields ``config`` sets to other values than the shipped defaults (plain data,
-    sections as lists): {} for the shipped model."""
+    sections as lists): {} for the shipped model (None included)."""
+    if config is None:
+        return {}
     default = SkewerConfig()
     out = {}
     for f in fields(SkewerConfig):

@@ -138,13 +138,8 @@ def _spec_key(spec: TrialSpec) -> str:
     and the skewer settings it changes, if any (a shipped-model trial's key has none, so
     journals written before the settings existed stay valid)."""
     key = [spec.primitive.as_dict(), spec.scene, spec.food, int(spec.seed)]
-    changes = _skewer_record(spec.skewer)
+    changes = skewer_changes(spec.skewer)
     return json.dumps(key + [changes] if changes else key, sort_keys=True)
-
-
-def _skewer_record(skewer: SkewerConfig | None) -> dict:
-    """The fields ``skewer`` changes from the shipped model's ({} for None)."""
-    return skewer_changes(skewer) if skewer is not None else {}
 
 
 def read_journal(path: Path) -> dict[str, dict]:
@@ -213,7 +208,7 @@ def _run_sweep(config: SweepConfig, out_dir: Path) -> SweepResult:
     for s in specs:
         record = dict(done[_spec_key(s)])
         record["primitive"] = s.primitive.as_dict()
-        record["skewer"] = _skewer_record(s.skewer)
+        record["skewer"] = skewer_changes(s.skewer)
         records.append(record)
     return SweepResult(config, records, ran, len(specs) - ran, config.run_primitives)
 

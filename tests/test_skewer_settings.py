@@ -99,7 +99,7 @@ def test_the_shipped_readings_are_the_defaults():
     config = SkewerConfig()
     readings = (config.edge_split_levels, config.entry_point, config.puncture_force)
     assert readings == ("entry", "first_contact", "contact")
-    assert skewer_changes(config) == {}
+    assert skewer_changes(config) == {} == skewer_changes(None)
 
 
 # --- the edge split at one level or at every level ---------------------------------------

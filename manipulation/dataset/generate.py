@@ -58,7 +58,7 @@ class TrialModel:
     def as_record(self) -> dict:
         """{"skewer": the fields changed ({} shipped), "primitives_sha256": the file's
         SHA-256 (None for the shipped file, named or not)}."""
-        changes = skewer_changes(self.skewer) if self.skewer is not None else {}
+        changes = skewer_changes(self.skewer)
         digest = None
         if self.primitive_file is not None:
             digest = hashlib.sha256(Path(self.primitive_file).read_bytes()).hexdigest()
