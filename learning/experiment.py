@@ -23,8 +23,11 @@ w_task or holding the one chosen at 0.7, kappa's rule and ties) is a
 the episodes do not depend on it, so :meth:`ExperimentResult.tables_for` scores the same
 episodes under any reading. When the tuned alpha lies on an edge of the grid, the grid is
 extended past that edge (``alpha_extensions`` times, by factors of 2) and the tuning reports
-its whole curve. Seeds come from the master seed's named streams (:mod:`learning.seeds`): the same
-master seed gives bit-identical tables.
+its whole curve. Likewise, when a querying method's chosen setting (c of Exp-Decay, w of
+LinUCB-QG, under the config's reading) lies on an edge of its grid, that grid is extended past
+the edge (``setting_extensions`` times, by factors of 2) and the new settings are run
+(:func:`extend_settings`). Seeds come from the master seed's named streams
+(:mod:`learning.seeds`): the same master seed gives bit-identical tables.
 """
 
 from __future__ import annotations
@@ -71,7 +74,10 @@ ALPHA_CHOICES = tuple(ALPHA_CHOICE_RULES)
 
 @dataclass(frozen=True)
 class ExperimentConfig:
-    """The grid of the whole evaluation. ``alpha=None`` uses the tuned alpha."""
+    """The grid of the whole evaluation. ``alpha=None`` uses the tuned alpha.
+    ``alpha_extensions`` / ``setting_extensions``: how many times the alphas' grid, and each
+    querying method's grid of settings (``c_values``, ``w_values``) per edge, may be extended
+    past an edge on which the chosen value lies (0: the grids as given)."""
 
     alphas: tuple[float, ...] = (0.001, 0.005, 0.01, 0.025, 0.05, 0.1, 0.2, 0.3, 0.5)
     pretrain_settings: tuple[str, ...] = ("none", "TV", "TA_or_TV", "TA_or_VS")
@@ -87,6 +93,7 @@ class ExperimentConfig:
     alpha: float | None = None
     reading: Reading = DEFAULT_READING
     alpha_extensions: int = 3
+    setting_extensions: int = 3
     alpha_choice: str = "paired_se"
     representation: str = "dual"
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -125,9 +132,10 @@ class ExperimentConfig:
             raise ConfigError("alpha_choice", self.alpha_choice, ALPHA_CHOICES)
         if self.representation not in REPRESENTATIONS:
             raise ConfigError("representation", self.representation, REPRESENTATIONS)
-        ext = self.alpha_extensions
-        if not isinstance(ext, int) or isinstance(ext, bool) or ext < 0:
-            raise ConfigError("alpha_extensions", ext, "an int >= 0")
+        for name in ("alpha_extensions", "setting_extensions"):
+            ext = getattr(self, name)
+            if not isinstance(ext, int) or isinstance(ext, bool) or ext < 0:
+                raise ConfigError(name, ext, "an int >= 0")
 
     def quick(self) -> ExperimentConfig:
         """A small grid for smoke runs."""
@@ -290,16 +298,22 @@ def evaluation_cells(config: ExperimentConfig, alpha: float) -> list[Cell]:
     cells = []
     for kind in REGISTRY.values():
         params = getattr(config, kind.grid) if kind.grid else (float("nan"),)
-        policy_seeds = range(config.policy_seeds) if kind.coin_flips else (0,)
-        workloads = config.workloads if kind.uses_workload else ("",)
-        cells += [
-            Cell(kind.name, p, alpha, EVAL_PRETRAIN, i, j, m)
-            for m in workloads
-            for p in params
-            for j in policy_seeds
-            for i in range(config.seeds)
-        ]
+        cells += kind_cells(config, alpha, kind.name, params)
     return cells
+
+
+def kind_cells(config: ExperimentConfig, alpha: float, method: str, params) -> list[Cell]:
+    """One policy's evaluation episodes at the settings ``params``."""
+    kind = REGISTRY[method]
+    policy_seeds = range(config.policy_seeds) if kind.coin_flips else (0,)
+    workloads = config.workloads if kind.uses_workload else ("",)
+    return [
+        Cell(kind.name, p, alpha, EVAL_PRETRAIN, i, j, m)
+        for m in workloads
+        for p in params
+        for j in policy_seeds
+        for i in range(config.seeds)
+    ]
 
 
 def tuning_once(tuning: pd.DataFrame) -> pd.DataFrame:
@@ -369,7 +383,8 @@ def nearest_paper_alpha(best: float, candidates: list[float]) -> float:
 
 
 def alpha_edge(alphas, alpha: float) -> str:
-    """ "top" or "bottom" when ``alpha`` is the largest or smallest of the grid, else ""."""
+    """ "top" or "bottom" when ``alpha`` (or any swept value) is the largest or smallest of
+    the grid, else ""."""
     grid = sorted(alphas)
     if len(grid) < 2:
         return ""
@@ -377,9 +392,62 @@ def alpha_edge(alphas, alpha: float) -> str:
 
 
 def extended_alpha(alphas, edge: str) -> float:
-    """The next alpha past ``edge`` of the grid: twice the largest or half the smallest."""
+    """The next value past ``edge`` of the grid (of alphas, or of a policy's settings):
+    twice the largest or half the smallest."""
     grid = sorted(alphas)
     return grid[-1] * 2.0 if edge == "top" else grid[0] / 2.0
+
+
+def chosen_edges(tables: dict, grids: dict) -> list[tuple[str, str, float]]:
+    """(method, edge, value) for every swept method whose setting chosen in one of the
+    best-setting ``tables`` lies on the top or bottom of its grid (``grids``: method ->
+    values; a grid of one value has no edge), each once, in table order."""
+    found = []
+    for table in tables.values():
+        for method, param in zip(table["method"], table["param"], strict=True):
+            if method not in grids:
+                continue
+            edge = alpha_edge(grids[method], float(param))
+            if edge and (method, edge, float(param)) not in found:
+                found.append((method, edge, float(param)))
+    return found
+
+
+def extend_settings(
+    config: ExperimentConfig, alpha: float, runner: CellRunner, rows: list[dict]
+) -> tuple[list[dict], dict, list[str]]:
+    """While a querying method's chosen setting (under ``config.reading``, in any of the
+    best-setting tables) lies on an edge of its grid, extend that grid past the edge (twice
+    the largest or half the smallest value, at most ``config.setting_extensions`` times per
+    method and edge) and run the new setting's episodes. Returns (every evaluation row, the
+    grids run: method -> values in grid order, notes)."""
+    grids = {k.name: tuple(sorted(getattr(config, k.grid))) for k in REGISTRY.values() if k.grid}
+    added: dict[tuple[str, str], int] = {}
+    notes: list[str] = []
+    while True:
+        _, tables = summarise(pd.DataFrame(rows), config)
+        new_cells = []
+        for method, edge, value in chosen_edges(tables, grids):
+            param = REGISTRY[method].param
+            if added.get((method, edge), 0) >= config.setting_extensions:
+                note = (
+                    f"{method}'s best {param} {value:g} is still the {edge} of its grid after "
+                    f"{config.setting_extensions} extensions"
+                )
+                if note not in notes:
+                    notes.append(note)
+                continue
+            new = extended_alpha(grids[method], edge)
+            notes.append(
+                f"{method}'s best {param} {value:g} on its grid's {edge} edge: "
+                f"grid extended to {new:g}"
+            )
+            added[(method, edge)] = added.get((method, edge), 0) + 1
+            grids[method] = tuple(sorted((*grids[method], new)))
+            new_cells += kind_cells(config, alpha, method, (new,))
+        if not new_cells:
+            return rows, grids, notes
+        rows = rows + runner.run(new_cells, "evaluation+")
 
 
 def replay_gram(data: BanditDataset, config: ExperimentConfig) -> np.ndarray:
@@ -425,6 +493,8 @@ class ExperimentResult:
     seconds: float = 0.0
     files: list = field(default_factory=list)
     tuning_notes: list = field(default_factory=list)
+    grids: dict = field(default_factory=dict)  # method -> the settings run (extensions included)
+    setting_notes: list = field(default_factory=list)  # how the settings' grids were extended
 
     def tables_for(self, reading: Reading) -> tuple[pd.DataFrame, dict]:
         """(settings, tables) of the same episodes scored under another reading."""
@@ -449,13 +519,14 @@ def run_experiment(
         evaluation = evaluation_cells(config, alpha)
         fresh = [c for c in evaluation if c.key() not in done]
         eval_rows = runner.run(fresh, "evaluation")
-    keys = {c.key() for c in evaluation}
-    reused = [
-        r
-        for r in tuning.to_dict("records")
-        if Cell(**{k: r[k] for k in Cell.__dataclass_fields__}).key() in keys
-    ]
-    episodes = pd.DataFrame(reused + eval_rows)
+        keys = {c.key() for c in evaluation}
+        reused = [
+            r
+            for r in tuning.to_dict("records")
+            if Cell(**{k: r[k] for k in Cell.__dataclass_fields__}).key() in keys
+        ]
+        rows, grids, setting_notes = extend_settings(config, alpha, runner, reused + eval_rows)
+    episodes = pd.DataFrame(rows)
     sort_cols = ["method", "param", "workload", "data_seed", "policy_seed", "scored_workload"]
     episodes = episodes.sort_values(sort_cols, kind="stable").reset_index(drop=True)
     tuning = tuning.sort_values(
@@ -463,5 +534,6 @@ def run_experiment(
     ).reset_index(drop=True)
     settings, tables = summarise(episodes, config)
     return ExperimentResult(
-        config, alpha, tuning, episodes, tables, settings, time.perf_counter() - start, [], notes
-    )
+        config, alpha, tuning, episodes, tables, settings, time.perf_counter() - start, [], notes,
+        grids, setting_notes,
+    )  # fmt: skip

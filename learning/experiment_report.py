@@ -166,6 +166,7 @@ def write_outputs(result: ExperimentResult, out: str | Path, dataset: str = "") 
         "",
         f"Chosen alpha = {result.alpha:g} (lambda = {cfg.lam:g}).",
         *[f"- {note}" for note in result.tuning_notes],
+        *[f"- {note}" for note in result.setting_notes],
         "",
     ]
     for (workload, metric), table in result.tables.items():

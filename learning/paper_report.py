@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 
 from learning import experiment, experiment_report
+from learning.bandits.registry import kind_of
 from learning.paper import (
     MAIN_W_TASK,
     METHOD_TITLES,
@@ -223,7 +224,9 @@ def write_outputs(runs: list[DatasetRun], out: Path, doc: Path, seconds: float) 
         f"Grid: {cfg.seeds} data seeds, {cfg.policy_seeds} Exp-Decay policy seeds, "
         f"alphas {', '.join(f'{a:g}' for a in cfg.alphas)} (extended past an edge up to "
         f"{cfg.alpha_extensions} times), c {', '.join(f'{c:g}' for c in cfg.c_values)}, "
-        f"w {', '.join(f'{w:g}' for w in cfg.w_values)}; {cfg.env.trials_per_item} "
+        f"w {', '.join(f'{w:g}' for w in cfg.w_values)} (each extended past an edge on which "
+        f"a chosen setting lies, up to {cfg.setting_extensions} times per edge: the grids run "
+        f"are given per seed below); {cfg.env.trials_per_item} "
         f"attempts per item, items in {cfg.env.order}. Master seeds per dataset: {seeds} "
         "(a real-table seed also draws new synthetic contexts). "
         f"Alpha: {experiment.ALPHA_CHOICE_RULES[cfg.alpha_choice]} "
@@ -246,7 +249,10 @@ def write_outputs(runs: list[DatasetRun], out: Path, doc: Path, seconds: float) 
     for key, group in groups.items():
         for run in group:
             claims = run.claims[DEFAULT_READING]
-            lines.append(f"- **{key}, seed {run.seed}** (tuned alpha {run.result.alpha:g})")
+            lines.append(
+                f"- **{key}, seed {run.seed}** (tuned alpha {run.result.alpha:g}; "
+                f"{_grids_run(run)})"
+            )
             lines += [f"  - {i + 1}. {c.detail}" for i, c in enumerate(claims)]
             lines += [
                 f"  - claim {i + 1} not reproduced: {_why_not(c, run)}"
@@ -314,7 +320,21 @@ def _tuning_lines(run: DatasetRun) -> list[str]:
         "",
     ]
     lines += [f"- {note}" for note in run.result.tuning_notes]
-    return [*lines, ""] if run.result.tuning_notes else lines
+    lines += [f"- {note}" for note in run.result.setting_notes]
+    notes = run.result.tuning_notes or run.result.setting_notes
+    return [*lines, ""] if notes else lines
+
+
+def _grids_run(run: DatasetRun) -> str:
+    """The settings' grids the run swept, e.g. ``c 0.05-1 (2 extensions), w 2-200``."""
+    config = run.result.config
+    parts = []
+    for method, values in run.result.grids.items():
+        kind = kind_of(method)
+        added = len(values) - len(getattr(config, kind.grid))
+        span = f"{kind.param} {min(values):g}-{max(values):g}"
+        parts.append(f"{span} ({added} extension{'s' if added != 1 else ''})" if added else span)
+    return ", ".join(parts) if parts else "no swept settings"
 
 
 def _why_not(claim: Claim, run: DatasetRun) -> str:

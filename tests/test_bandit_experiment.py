@@ -23,7 +23,9 @@ def data():
 
 @pytest.fixture(scope="module")
 def config():
-    return ExperimentConfig(seeds=2, policy_seeds=2, alpha_extensions=0).quick()
+    return ExperimentConfig(
+        seeds=2, policy_seeds=2, alpha_extensions=0, setting_extensions=0
+    ).quick()
 
 
 @pytest.fixture(scope="module")
@@ -268,3 +270,44 @@ def test_every_registered_policy_runs_through_the_experiment(result, config):
     assert set(result.episodes["method"]) == set(registry.methods())
     for table in result.tables.values():
         assert list(table[table["w_task"] == 0.7]["method"]) == list(registry.methods())
+
+
+def test_a_chosen_setting_on_its_grids_edge_extends_that_grid(data, config):
+    """Where a querying method's chosen setting lies on its grid's top or bottom, the grid
+    is extended past that edge (x2 or /2, at most setting_extensions times per edge), the
+    new settings are run, and the notes say so; the same seed gives the same result."""
+    extended = replace(config, setting_extensions=2)
+    result = run_experiment(data, extended, workers=1)
+    assert result.grids != {"Exp-Decay": config.c_values, "LinUCB-QG": config.w_values}
+    for method, grid in result.grids.items():
+        swept = {"Exp-Decay": config.c_values, "LinUCB-QG": config.w_values}[method]
+        assert set(swept) <= set(grid) and list(grid) == sorted(grid)
+        assert len(grid) - len(swept) <= 2 * extended.setting_extensions
+        run = result.episodes[result.episodes["method"] == method]
+        assert set(run["param"]) == set(grid)  # every extension was run
+        added = sorted(set(grid) - set(swept))
+        notes = [n for n in result.setting_notes if n.startswith(method) and "extended to" in n]
+        assert sorted(float(n.rsplit(" ", 1)[1]) for n in notes) == added
+    for table in result.tables.values():
+        for method, param in zip(table["method"], table["param"], strict=True):
+            grid = result.grids.get(method)
+            edge = experiment.alpha_edge(grid, param) if grid else ""
+            assert not edge or any(
+                n.startswith(method) and f"still the {edge}" in n for n in result.setting_notes
+            )
+    again = run_experiment(data, extended, workers=2)
+    pd.testing.assert_frame_equal(again.episodes, result.episodes)
+    assert again.setting_notes == result.setting_notes
+
+
+def test_a_one_value_grid_has_no_edge_to_extend(data, config):
+    single = replace(config, c_values=(0.5,), w_values=(10.0,), setting_extensions=3)
+    result = run_experiment(data, single, workers=1)
+    assert result.grids == {"Exp-Decay": (0.5,), "LinUCB-QG": (10.0,)}
+    assert result.setting_notes == []
+
+
+@pytest.mark.parametrize("value", [-1, 1.5, True])
+def test_a_bad_number_of_setting_extensions_is_named(value):
+    with pytest.raises(experiment.ConfigError, match="setting_extensions"):
+        ExperimentConfig(setting_extensions=value)
