@@ -14,7 +14,10 @@ actions x 3 scenes x 2) take ~3.5 min on 2 cores.
 
 Run: ``.venv/bin/python bench/resimulate_shipped.py [--foods apple banana] [--actions TV-0]
 [--k 2] [--workers 2] [--dataset DIR] [--primitives FILE] [--skewer FILE] [--scenes wall]
-[--out changed.parquet]``.
+[--position-sigma-mm 1] [--out changed.parquet]``.
+``--position-sigma-mm``: plan from a food pose whose error in the plane has that size (the
+shipped 2 mm is a judgement, "a wrist RGB-D camera at ~15 cm"); every trial draws the same
+four normals from its seed, so the error's direction is paired and only its size changes.
 ``--scenes``: for a change that touches only those scenes (the wall's placement, the rim's
 shape), every trial of them is re-simulated (``--k 10``) and the rest keep their stored
 labels; the calibration printed is then the regeneration's exactly, with its scene effects,
@@ -152,19 +155,24 @@ def shipped_trials(dataset: Path, k: int, foods, actions=None, scenes=None):
 def _label(job: tuple) -> tuple[str, bool, str]:
     from manipulation.execute import run_trial
 
-    trial_id, scene, food, action, seed, primitive_file, skewer = job
-    record = run_trial(scene, food, action, int(seed), primitive_file=primitive_file, skewer=skewer)
+    trial_id, scene, food, action, seed, primitive_file, skewer, noise = job
+    record = run_trial(
+        scene, food, action, int(seed), primitive_file=primitive_file, skewer=skewer, noise=noise
+    )
     return trial_id, bool(record.success), record.reason
 
 
-def resimulated(chosen, primitive_file, skewer, workers: int, desc: str = "re-simulating"):
+def resimulated(
+    chosen, primitive_file, skewer, workers: int, desc: str = "re-simulating", noise=None
+):
     """(trial id, success, reason) of each of ``chosen``'s trials run again on its stored
-    seed (``primitive_file``, ``skewer``: what to run it with; None: the shipped), on the
-    project's trial pool as they finish, with a progress bar."""
+    seed (``primitive_file``, ``skewer``, ``noise``: what to run it with, the last a
+    :class:`manipulation.primitives.PerceptionNoise`; None: the shipped), on the project's
+    trial pool as they finish, with a progress bar."""
     from manipulation.parallel import trial_pool_map
 
     jobs = [
-        (r.trial_id, r.scene, r.food, r.action, r.seed, primitive_file, skewer)
+        (r.trial_id, r.scene, r.food, r.action, r.seed, primitive_file, skewer, noise)
         for r in chosen.itertuples()
     ]
     return progress(trial_pool_map(_label, jobs, workers), len(jobs), desc)
@@ -206,6 +214,13 @@ def main() -> None:
         help="a skewer settings file to run (manipulation/skewer_file.py)",
     )
     ap.add_argument(
+        "--position-sigma-mm",
+        type=float,
+        default=None,
+        help="the planner's perception error in the plane, 1 sigma in mm (shipped: 2); its "
+        "height (1 mm) and yaw (5 deg) errors stay, and each trial draws the same normals",
+    )
+    ap.add_argument(
         "--scenes",
         nargs="+",
         default=None,
@@ -227,11 +242,17 @@ def main() -> None:
 
         skewer = load_skewer_config(args.skewer)  # fails early, naming what is wrong
         print(f"skewer settings changed: {skewer_changes(skewer)}", file=sys.stderr)
+    noise = None
+    if args.position_sigma_mm is not None:
+        from manipulation.primitives import PerceptionNoise
+
+        noise = PerceptionNoise(position_sigma_m=args.position_sigma_mm / 1000.0)  # checked
+        print(f"perception position sigma: {args.position_sigma_mm:g} mm", file=sys.stderr)
     tic = time.perf_counter()
     # The project's own trial pool: the workers are started as the dataset's are.
     from manipulation.errors import BitesimError
 
-    done = resimulated(chosen, primitive_file, skewer, args.workers)
+    done = resimulated(chosen, primitive_file, skewer, args.workers, noise=noise)
     again: dict = {}
     try:
         for tid, ok, reason in done:
