@@ -430,9 +430,11 @@ def extend_settings(
         for method, edge, value in chosen_edges(tables, grids):
             param = REGISTRY[method].param
             if added.get((method, edge), 0) >= config.setting_extensions:
-                note = (
-                    f"{method}'s best {param} {value:g} is still the {edge} of its grid after "
-                    f"{config.setting_extensions} extensions"
+                n = config.setting_extensions
+                note = f"{method}'s best {param} {value:g} " + (
+                    f"is still the {edge} of its grid after {n} extensions"
+                    if n
+                    else f"lies on the {edge} of its grid (not extended)"
                 )
                 if note not in notes:
                     notes.append(note)

@@ -191,6 +191,21 @@ def holds_count(runs: list[DatasetRun], reading: Reading) -> list[int]:
     return [sum(run.claims[reading][i].holds for run in runs) for i in range(len(CHECKS))]
 
 
+def claims_on_given_grids(run: DatasetRun, reading: Reading = DEFAULT_READING) -> list:
+    """The claims under ``reading`` scored from the same episodes without the settings the
+    grids' extensions added (:func:`learning.experiment.extend_settings`): what holds on the
+    grids as configured."""
+    from learning.bandits.registry import kind_of
+    from learning.scoring import summarise
+
+    config, episodes = run.result.config, run.result.episodes
+    keep = pd.Series(True, index=episodes.index)
+    for method in run.result.grids:
+        given = getattr(config, kind_of(method).grid)
+        keep &= ~((episodes["method"] == method) & ~episodes["param"].isin(given))
+    return check_claims(summarise(episodes[keep], config, reading)[1])
+
+
 # --------------------------------------------------------------------- tables
 def claims_table(runs: list[DatasetRun]) -> pd.DataFrame:
     """One row per (dataset, reading, claim)."""

@@ -22,6 +22,7 @@ from learning.paper import (
     DatasetRun,
     PaperConfig,
     by_dataset,
+    claims_on_given_grids,
     claims_table,
     holds_count,
     paper_numbers,
@@ -245,6 +246,7 @@ def write_outputs(runs: list[DatasetRun], out: Path, doc: Path, seconds: float) 
         text = groups[next(iter(groups))][0].claims[DEFAULT_READING][i].text
         cells = " | ".join(_mark(counts[k][i], len(g)) for k, g in groups.items())
         lines.append(f"| {i + 1} | {text} | {cells} |")
+    lines += _given_grid_lines(groups, counts)
     lines += ["", "Under the default reading, the numbers that decide each claim:", ""]
     for key, group in groups.items():
         for run in group:
@@ -323,6 +325,34 @@ def _tuning_lines(run: DatasetRun) -> list[str]:
     lines += [f"- {note}" for note in run.result.setting_notes]
     notes = run.result.tuning_notes or run.result.setting_notes
     return [*lines, ""] if notes else lines
+
+
+def _given_grid_lines(groups: dict, counts: dict) -> list[str]:
+    """What the settings' grid extensions changed in the claims (counts from the same
+    episodes without the added settings), or that they changed nothing."""
+
+    def extended(run: DatasetRun) -> bool:
+        config = run.result.config
+        return any(
+            len(values) > len(getattr(config, kind_of(method).grid))
+            for method, values in run.result.grids.items()
+        )
+
+    if not any(extended(run) for group in groups.values() for run in group):
+        return []
+    changed = []
+    for key, group in groups.items():
+        given = [claims_on_given_grids(run) for run in group]
+        for i in range(len(CHECKS)):
+            n = sum(claims[i].holds for claims in given)
+            if n != counts[key][i]:
+                changed.append(
+                    f"claim {i + 1} on {key} {_mark(n, len(group))} on the grids as given "
+                    f"({_mark(counts[key][i], len(group))} with the extensions)"
+                )
+    if not changed:
+        return ["", "On the grids as given (no extension of c or w) every claim counts the same."]
+    return ["", "On the grids as given (no extension of c or w): " + "; ".join(changed) + "."]
 
 
 def _grids_run(run: DatasetRun) -> str:

@@ -136,6 +136,24 @@ def test_the_tuning_extends_its_grid_past_the_top_edge(real):
     assert list(curve["alpha"]) == alphas  # the whole curve, extension included
 
 
+def test_claims_on_the_given_grids_are_a_run_without_the_extensions(real):
+    """Scoring the extended run's episodes without the added settings gives exactly the
+    claims of the same run with no extension (an episode depends only on its own cell)."""
+    grid = experiment.ExperimentConfig(seeds=2, policy_seeds=1, alpha_extensions=0).quick()
+    config = paper.PaperConfig(experiment=grid, workers=1)
+    quiet = lambda *args: None  # noqa: E731
+    extended = paper.run_dataset("real", "real", 0, real, config, say=quiet)
+    plain_config = replace(config, experiment=replace(grid, setting_extensions=0))
+    plain = paper.run_dataset("real", "real", 0, real, plain_config, say=quiet)
+    assert any("extended to" in note for note in extended.result.setting_notes)
+    assert not any("extended to" in note for note in plain.result.setting_notes)
+    assert plain.result.grids == {"Exp-Decay": grid.c_values, "LinUCB-QG": grid.w_values}
+    given = paper.claims_on_given_grids(extended)
+    assert [(c.key, c.holds, c.detail) for c in given] == [
+        (c.key, c.holds, c.detail) for c in plain.claims[DEFAULT_READING]
+    ]
+
+
 def test_bitesim_paper_writes_the_report(tmp_path, capsys, monkeypatch):
     import learning.cli
     from learning.cli import main
