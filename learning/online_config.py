@@ -117,8 +117,8 @@ class OnlineConfig:
 # the tuned alpha, and LinUCB-QG's best w and Exp-Decay's best c at w_task 0.7, main
 # workload, M_wt.
 DEFAULT_ALPHA = 0.1
-DEFAULT_W = 2.0
-DEFAULT_C = 0.1
+DEFAULT_W = 0.25
+DEFAULT_C = 0.025
 DEFAULT_PARAMS = {"Exp-Decay": DEFAULT_C, "LinUCB-QG": DEFAULT_W}
 
 
