@@ -413,6 +413,13 @@ def chosen_edges(tables: dict, grids: dict) -> list[tuple[str, str, float]]:
     return found
 
 
+def episodes_frame(rows: list[dict]) -> pd.DataFrame:
+    """The evaluation's episode rows in their one order (method, setting in grid order,
+    workload, seeds): the order :func:`learning.scoring.summarise` breaks ties by."""
+    sort_cols = ["method", "param", "workload", "data_seed", "policy_seed", "scored_workload"]
+    return pd.DataFrame(rows).sort_values(sort_cols, kind="stable").reset_index(drop=True)
+
+
 def extend_settings(
     config: ExperimentConfig, alpha: float, runner: CellRunner, rows: list[dict]
 ) -> tuple[list[dict], dict, list[str]]:
@@ -425,7 +432,7 @@ def extend_settings(
     added: dict[tuple[str, str], int] = {}
     notes: list[str] = []
     while True:
-        _, tables = summarise(pd.DataFrame(rows), config)
+        _, tables = summarise(episodes_frame(rows), config)
         new_cells = []
         for method, edge, value in chosen_edges(tables, grids):
             param = REGISTRY[method].param
@@ -528,9 +535,7 @@ def run_experiment(
             if Cell(**{k: r[k] for k in Cell.__dataclass_fields__}).key() in keys
         ]
         rows, grids, setting_notes = extend_settings(config, alpha, runner, reused + eval_rows)
-    episodes = pd.DataFrame(rows)
-    sort_cols = ["method", "param", "workload", "data_seed", "policy_seed", "scored_workload"]
-    episodes = episodes.sort_values(sort_cols, kind="stable").reset_index(drop=True)
+    episodes = episodes_frame(rows)
     tuning = tuning.sort_values(
         ["pretrain", "alpha", "data_seed", "scored_workload"], kind="stable"
     ).reset_index(drop=True)

@@ -311,3 +311,42 @@ def test_a_one_value_grid_has_no_edge_to_extend(data, config):
 def test_a_bad_number_of_setting_extensions_is_named(value):
     with pytest.raises(experiment.ConfigError, match="setting_extensions"):
         ExperimentConfig(setting_extensions=value)
+
+
+def test_a_flat_curve_on_an_edge_is_extended_until_the_extensions_run_out(data, config):
+    """Every setting of a querying method scoring alike (a flat curve), ties go to the first
+    setting in grid order, the smallest: the bottom edge every time, however the new
+    settings' episodes arrive, so the grid is extended as often as allowed and a note says
+    its best is still the bottom."""
+    base = run_experiment(data, config, workers=1)  # the grids as given
+    metrics = [c for c in base.episodes.columns if c not in experiment.Cell.__dataclass_fields__]
+    metrics.remove("scored_workload")
+    keys = ["method", "workload", "data_seed", "policy_seed", "scored_workload"]
+    episodes = base.episodes.sort_values("param", kind="stable")
+    flat = episodes.copy()
+    flat[metrics] = episodes.groupby(keys, dropna=False)[metrics].transform("first")
+    rows = flat.sort_values("param", ascending=False, kind="stable").to_dict("records")
+
+    class Runner:  # a new setting's episodes score as the grid's others: still flat
+        def run(self, cells, desc):
+            out = []
+            for cell in cells:
+                like = flat[
+                    (flat["method"] == cell.method)
+                    & (flat["data_seed"] == cell.data_seed)
+                    & (flat["policy_seed"] == cell.policy_seed)
+                    & (flat["workload"] == cell.workload)
+                ]
+                out += (
+                    like.drop_duplicates("scored_workload")
+                    .assign(param=cell.param)
+                    .to_dict("records")
+                )
+            return out
+
+    twice = replace(config, setting_extensions=2)
+    _, grids, notes = experiment.extend_settings(twice, base.alpha, Runner(), rows)
+    assert grids["Exp-Decay"][:3] == (0.05, 0.1, 0.2)  # 0.2 halved twice
+    assert grids["LinUCB-QG"][:3] == (2.5, 5.0, 10.0)  # 10 halved twice
+    for method, param, value in (("Exp-Decay", "c", 0.05), ("LinUCB-QG", "w", 2.5)):
+        assert f"{method}'s best {param} {value:g} is still the bottom" in " | ".join(notes)
