@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +14,7 @@ from hypothesis import strategies as st
 from learning.calibration import spearman
 from learning.paired_projection import paired_pairs, paired_projection
 from manipulation.errors import BitesimError
+from tests.bench_modules import load_bench_module
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = [0.1, 0.3, 0.5, 0.7, 0.9]
@@ -165,12 +165,7 @@ def test_bad_frames_are_named():
 
 
 def _bench_module():
-    spec = importlib.util.spec_from_file_location(
-        "resimulate_shipped", ROOT / "bench" / "resimulate_shipped.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench_module("resimulate_shipped")
 
 
 def test_the_bench_projection_of_unchanged_shipped_labels_is_the_shipped_fit():

@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pandas as pd
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.bench_modules import load_bench_module
 
 
 def _module():
-    spec = importlib.util.spec_from_file_location("pitch_table", ROOT / "bench" / "pitch_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench_module("pitch_table")
 
 
 def _run(rows):

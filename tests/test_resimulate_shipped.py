@@ -3,13 +3,13 @@ the planner's perception error), on the stored seed (headless Drake)."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from manipulation.primitives import PerceptionNoise
+from tests.bench_modules import load_bench_module
 
 ROOT = Path(__file__).resolve().parents[1]
 # A shipped carrot VS-90 trial in isolation that split (`tore_off`): perception put the row
@@ -19,12 +19,7 @@ TRIAL = ("isolated/carrot/VS-90/1", "isolated", "carrot", "VS-90", 3665673754258
 
 @pytest.fixture(scope="module")
 def module():
-    spec = importlib.util.spec_from_file_location(
-        "resimulate_shipped", ROOT / "bench" / "resimulate_shipped.py"
-    )
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench_module("resimulate_shipped")
 
 
 def test_the_stored_trial_is_the_one_described():
