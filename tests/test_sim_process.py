@@ -203,18 +203,20 @@ def test_children_end_when_their_parent_is_killed_outright(tmp_path, module, sta
 
 def test_ctrl_c_stops_the_episode_cleanly_and_its_child_too(tmp_path):
     """Ctrl-C reaches the CLI and its child at once: one line, no traceback, the finished
-    step checkpointed, the child gone."""
+    step checkpointed, the child gone. The episode has 10 steps so that the Ctrl-C sent as
+    step 1 is printed lands inside it: with speculative trials the later steps take ~0.5 s
+    each, and a 3-step episode could end before a loaded machine delivered it."""
     pexpect = pytest.importorskip("pexpect")
     from learning import online
 
     out = tmp_path / "ep"
     args = ["-m", "learning.cli", "online", "--out", str(out), "--context", "pixels",
             "--pretrain", "none", "--foods", "banana", "--scenes", "isolated", "--items", "1",
-            "--attempts", "3"]  # fmt: skip
+            "--attempts", "10"]  # fmt: skip
     env = {**os.environ, "DRAKE_ALLOW_NETWORK": "meshcat"}
     cli = pexpect.spawn(sys.executable, args, cwd=str(ROOT), env=env, encoding="utf-8",
                         timeout=180)  # fmt: skip
-    cli.expect(r"\[  1/3\]")
+    cli.expect(r"\[  1/10\]")
     children = _descendants(cli.pid)  # the forkserver, its simulating child, the tracker
     assert len(children) >= 2
     cli.sendintr()
