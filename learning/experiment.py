@@ -509,6 +509,12 @@ class ExperimentResult:
         """(settings, tables) of the same episodes scored under another reading."""
         return summarise(self.episodes, self.config, reading)
 
+    def added_settings(self, method: str) -> tuple[float, ...]:
+        """The settings of ``method`` that the grid's extensions added (in grid order; none
+        for a method without a swept setting)."""
+        given = set(getattr(self.config, REGISTRY[method].grid))
+        return tuple(v for v in self.grids.get(method, ()) if v not in given)
+
 
 def run_experiment(
     data: BanditDataset, config: ExperimentConfig = ExperimentConfig(), workers: int | None = None

@@ -195,15 +195,14 @@ def claims_on_given_grids(run: DatasetRun, reading: Reading = DEFAULT_READING) -
     """The claims under ``reading`` scored from the same episodes without the settings the
     grids' extensions added (:func:`learning.experiment.extend_settings`): what holds on the
     grids as configured."""
-    from learning.bandits.registry import kind_of
     from learning.scoring import summarise
 
-    config, episodes = run.result.config, run.result.episodes
+    result, episodes = run.result, run.result.episodes
     keep = pd.Series(True, index=episodes.index)
-    for method in run.result.grids:
-        given = getattr(config, kind_of(method).grid)
-        keep &= ~((episodes["method"] == method) & ~episodes["param"].isin(given))
-    return check_claims(summarise(episodes[keep], config, reading)[1])
+    for method in result.grids:
+        added = result.added_settings(method)
+        keep &= ~((episodes["method"] == method) & episodes["param"].isin(added))
+    return check_claims(summarise(episodes[keep], result.config, reading)[1])
 
 
 # --------------------------------------------------------------------- tables

@@ -330,15 +330,8 @@ def _tuning_lines(run: DatasetRun) -> list[str]:
 def _given_grid_lines(groups: dict, counts: dict) -> list[str]:
     """What the settings' grid extensions changed in the claims (counts from the same
     episodes without the added settings), or that they changed nothing."""
-
-    def extended(run: DatasetRun) -> bool:
-        config = run.result.config
-        return any(
-            len(values) > len(getattr(config, kind_of(method).grid))
-            for method, values in run.result.grids.items()
-        )
-
-    if not any(extended(run) for group in groups.values() for run in group):
+    runs = [run for group in groups.values() for run in group]
+    if not any(run.result.added_settings(m) for run in runs for m in run.result.grids):
         return []
     changed = []
     for key, group in groups.items():
@@ -357,12 +350,10 @@ def _given_grid_lines(groups: dict, counts: dict) -> list[str]:
 
 def _grids_run(run: DatasetRun) -> str:
     """The settings' grids the run swept, e.g. ``c 0.05-1 (2 extensions), w 2-200``."""
-    config = run.result.config
     parts = []
     for method, values in run.result.grids.items():
-        kind = kind_of(method)
-        added = len(values) - len(getattr(config, kind.grid))
-        span = f"{kind.param} {min(values):g}-{max(values):g}"
+        added = len(run.result.added_settings(method))
+        span = f"{kind_of(method).param} {min(values):g}-{max(values):g}"
         parts.append(f"{span} ({added} extension{'s' if added != 1 else ''})" if added else span)
     return ", ".join(parts) if parts else "no swept settings"
 

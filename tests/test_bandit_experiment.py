@@ -286,6 +286,7 @@ def test_a_chosen_setting_on_its_grids_edge_extends_that_grid(data, config):
         run = result.episodes[result.episodes["method"] == method]
         assert set(run["param"]) == set(grid)  # every extension was run
         added = sorted(set(grid) - set(swept))
+        assert list(result.added_settings(method)) == added
         notes = [n for n in result.setting_notes if n.startswith(method) and "extended to" in n]
         assert sorted(float(n.rsplit(" ", 1)[1]) for n in notes) == added
     for table in result.tables.values():
